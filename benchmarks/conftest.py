@@ -1,0 +1,69 @@
+"""Benchmark configuration shared by every suite in benchmarks/.
+
+Conventions for every ``bench_*.py`` (see docs/benchmarks.md):
+
+* Parametrised over the registry (``variants_of(stage)``), so a new variant,
+  a third-party one included, is benchmarked without editing this folder.
+* Two workload sizes: ``full`` (the issue's workload) runs every
+  non-reference variant and the peers; ``small`` (about 1/100 of the work)
+  runs every variant, the readable references included, so the reference is
+  always the first row of a group.
+* JIT compilation and program builds are kept out of the timing: each
+  benchmark calls the variant once on a tiny input before timing
+  (``warm(...)``), and ``benchmark.pedantic`` runs untimed setup.
+* Our Numba variants run on one thread (``numba.set_num_threads(1)``), and
+  OpenCV on one thread (``cv2.setNumThreads(1)``), so ratios compare like
+  with like.  Ratios are read from one run: ``pytest benchmarks
+  --benchmark-group-by=group``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+_EXAMPLE = Path(__file__).resolve().parent.parent / "tests" / "example_plugin"
+if _EXAMPLE.is_dir() and "wb_example_plugin" not in os.environ.get("WORKBENCH_PLUGINS", ""):
+    sys.path.insert(0, str(_EXAMPLE))
+    os.environ["WORKBENCH_PLUGINS"] = ",".join(
+        [n for n in os.environ.get("WORKBENCH_PLUGINS", "").split(",") if n] + ["wb_example_plugin"])
+
+
+def has_module(name: str) -> bool:
+    return importlib.util.find_spec(name) is not None
+
+
+def variants_of(stage: str, sizes=("small", "full")):
+    """``pytest.param((variant, size))`` for every variant of ``stage`` and size;
+    unavailable variants are skipped with their reason, references run at
+    the small size only."""
+    from workbench.registry import get_registry
+
+    params = []
+    for v in get_registry().variants(stage=stage):
+        for size in sizes:
+            marks = []
+            if not v.available:
+                marks.append(pytest.mark.skip(reason=v.unavailable_reason))
+            if size == "full" and v.backend == "reference":
+                continue
+            params.append(pytest.param(v, size, id=f"{size}-{v.id}", marks=marks))
+    return params
+
+
+@pytest.fixture(autouse=True, scope="session")
+def one_thread():
+    """Pin Numba and OpenCV to one thread for the whole benchmark session."""
+    if has_module("numba"):
+        import numba
+
+        numba.set_num_threads(1)
+    if has_module("cv2"):
+        import cv2
+
+        cv2.setNumThreads(1)
+    yield

@@ -1,0 +1,112 @@
+"""Input validation shared by the stage boundaries.
+
+Each helper converts its input to the stage's canonical dtype and shape or
+raises :class:`workbench.errors.InputError` naming the argument.  Stages call
+these once, when a batch enters the stage; variants receive validated data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+
+def as_float_array(value, argument: str, shape_tail: tuple[int, ...] | None = None,
+                   finite: bool = True) -> np.ndarray:
+    """Return ``value`` as a C-contiguous float64 array.
+
+    ``shape_tail`` fixes the trailing dimensions, e.g. ``(2,)`` for an (N, 2)
+    array of points.  Booleans, strings and objects are refused; NaN and inf
+    are refused when ``finite``.
+    """
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise InputError(argument, f"cannot be read as an array ({exc})") from None
+    if arr.dtype.kind not in "iuf":
+        raise InputError(argument, f"must hold real numbers, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    _check_shape(arr, argument, shape_tail)
+    if finite and arr.size and not np.isfinite(arr).all():
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise InputError(argument, f"must be finite, found {arr[tuple(bad)]} at index {tuple(int(b) for b in bad)}")
+    return arr
+
+
+def as_int_array(value, argument: str, shape_tail: tuple[int, ...] | None = None,
+                 bound: int | None = None) -> np.ndarray:
+    """Return ``value`` as a C-contiguous int64 array.
+
+    Integer dtypes pass; float arrays pass only if every element is an
+    integer value (so ``[1.0, 2.0]`` is fine, ``[1.5]`` and NaN are errors).
+    ``bound`` refuses elements with ``abs(x) > bound``.
+    """
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:
+        raise InputError(argument, f"cannot be read as an array ({exc})") from None
+    if arr.dtype.kind == "f":
+        if arr.size and not np.isfinite(arr).all():
+            raise InputError(argument, "must be finite integers, found NaN or inf")
+        if arr.size and not (arr == np.round(arr)).all():
+            raise InputError(argument, "must hold integer values (pixel indices), found a fraction")
+        if arr.size and np.abs(arr).max() >= 2.0 ** 62:
+            raise InputError(argument, "integers out of the int64 range")
+    elif arr.dtype.kind not in "iu":
+        raise InputError(argument, f"must hold integers, got dtype {arr.dtype}")
+    if arr.dtype.kind == "u" and arr.size and arr.max() >= 2 ** 62:
+        raise InputError(argument, "integers out of the int64 range")
+    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    _check_shape(arr, argument, shape_tail)
+    if bound is not None and arr.size and np.abs(arr).max() > bound:
+        raise InputError(argument, f"coordinates must satisfy |c| <= {bound}, found {int(np.abs(arr).max())}")
+    return arr
+
+
+def _check_shape(arr: np.ndarray, argument: str, shape_tail: tuple[int, ...] | None) -> None:
+    if shape_tail is None:
+        return
+    want = len(shape_tail) + 1
+    if arr.ndim != want or tuple(arr.shape[1:]) != tuple(shape_tail):
+        tail = ", ".join(str(s) for s in shape_tail)
+        raise InputError(argument, f"must have shape (N, {tail}), got {arr.shape}")
+
+
+def as_image_size(width, height) -> tuple[int, int]:
+    """Validate a canvas size: positive integers up to 2**15 on each side."""
+    for name, v in (("width", width), ("height", height)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InputError(name, f"must be an integer, got {v!r}")
+        if not 1 <= int(v) <= 32768:
+            raise InputError(name, f"must lie in [1, 32768], got {v}")
+    return int(width), int(height)
+
+
+def as_framebuffer(framebuffer, argument: str = "framebuffer") -> np.ndarray:
+    """Check a frame buffer: a writeable numpy array of shape (H, W) or (H, W, C)."""
+    if not isinstance(framebuffer, np.ndarray):
+        raise InputError(argument, f"must be a numpy array, got {type(framebuffer).__name__}")
+    if framebuffer.ndim not in (2, 3) or framebuffer.shape[0] < 1 or framebuffer.shape[1] < 1:
+        raise InputError(argument, f"must have shape (H, W) or (H, W, C), got {framebuffer.shape}")
+    if not framebuffer.flags.writeable:
+        raise InputError(argument, "must be writeable")
+    if framebuffer.dtype.kind not in "biuf":
+        raise InputError(argument, f"must have a numeric dtype, got {framebuffer.dtype}")
+    return framebuffer
+
+
+def as_colours(colours, n: int, framebuffer: np.ndarray, argument: str = "colours") -> np.ndarray:
+    """Colours for ``n`` primitives, broadcast to (n, C) (or (n,) for a (H, W) buffer)
+    in the frame buffer's dtype.  One colour broadcasts to every primitive."""
+    arr = np.asarray(colours)
+    if arr.dtype.kind not in "biuf":
+        raise InputError(argument, f"must be numeric, got dtype {arr.dtype}")
+    channels = () if framebuffer.ndim == 2 else (framebuffer.shape[2],)
+    if arr.ndim == len(channels):
+        arr = np.broadcast_to(arr, (n,) + channels)
+    if arr.shape != (n,) + channels:
+        raise InputError(argument, f"must have shape {(n,) + channels} (one colour per primitive), got {arr.shape}")
+    if arr.dtype.kind == "f" and arr.size and not np.isfinite(arr).all():
+        raise InputError(argument, "must be finite")
+    return np.ascontiguousarray(arr, dtype=framebuffer.dtype)
