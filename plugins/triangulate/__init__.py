@@ -1,0 +1,7 @@
+"""Plugin triangulate: to be written."""
+from workbench.hookspecs import hookimpl
+
+
+@hookimpl
+def workbench_variants():
+    return []
