@@ -427,5 +427,5 @@ def render_scene(scene: Scene2D, chain: dict) -> np.ndarray:
                 line_stage.draw(chain[stage].implementation(), segs, fb, colour)
         elif item.kind == "fill":
             region_stage.flood_fill(chain["region_fill"].implementation(), fb, item.seed, colour,
-                                    item.connectivity)
+                                    item.connectivity, return_mask=False)
     return fb

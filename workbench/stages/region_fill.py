@@ -13,7 +13,8 @@ Conventions (docs/conventions.md, "Region fill"; textbook 6.10 flood fill):
 Protocol: ``region(image, seed_i, seed_j, connectivity) -> mask``: a bool
 (H, W) array of the region.  Implementations may also provide
 ``fill(image, seed_i, seed_j, connectivity, value)`` which writes ``value``
-into the region in place (the mask is then implied).
+into the region in place (the mask is then implied; :func:`flood_fill` uses it when no mask is
+asked for).
 
 :func:`flood_fill` is the convenience entry: validate, find the region,
 write the new value, return the mask.
@@ -56,8 +57,14 @@ def region(impl, image, seed, connectivity: int = 4) -> np.ndarray:
     return impl.region(img, si, sj, conn)
 
 
-def flood_fill(impl, image, seed, value, connectivity: int = 4) -> np.ndarray:
-    """Fill the seed's region of ``image`` with ``value`` in place; return the mask."""
+def flood_fill(impl, image, seed, value, connectivity: int = 4, return_mask: bool = True):
+    """Fill the seed's region of ``image`` with ``value`` in place.
+
+    Returns the region mask, or None when ``return_mask`` is False: then a
+    variant with an in-place ``fill`` writes the region directly, without
+    building a mask (the fast path the benchmarks and the renderer use).
+    A value equal to the seed's value leaves the image unchanged.
+    """
     img, si, sj, conn = check_seed_image(image, seed, connectivity)
     if not img.flags.writeable:
         raise InputError("image", "must be writeable")
@@ -67,6 +74,10 @@ def flood_fill(impl, image, seed, value, connectivity: int = 4) -> np.ndarray:
         val = np.broadcast_to(val, chans).astype(img.dtype)
     except ValueError:
         raise InputError("value", f"must broadcast to {chans or 'a scalar'}, got shape {val.shape}") from None
-    mask = impl.region(img, si, sj, conn)
+    work = img[:, :, 0] if img.ndim == 3 and img.shape[2] == 1 else img
+    if not return_mask and hasattr(impl, "fill"):
+        impl.fill(work, si, sj, conn, val.reshape(work.shape[2:]) if work.ndim == 3 else val.reshape(()))
+        return None
+    mask = impl.region(work, si, sj, conn)
     img[mask] = val
     return mask
