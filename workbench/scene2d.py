@@ -407,6 +407,7 @@ def render_scene(scene: Scene2D, chain: dict) -> np.ndarray:
     from .image import new_framebuffer
     from .stages import clip as clip_stage
     from .stages import line as line_stage
+    from .stages import line_aa as line_aa_stage
     from .stages import polyfill as poly_stage
     from .stages import region_fill as region_stage
     from .stages.line import Segments
@@ -423,8 +424,10 @@ def render_scene(scene: Scene2D, chain: dict) -> np.ndarray:
             acc = res.accepted
             if acc.any():
                 segs = Segments.from_window(res.p0[acc], res.p1[acc], argument=item.key)
-                stage = "line_aa" if item.antialiased else "line"
-                line_stage.draw(chain[stage].implementation(), segs, fb, colour)
+                if item.antialiased:
+                    line_aa_stage.draw(chain["line_aa"].implementation(), segs, fb, colour)
+                else:
+                    line_stage.draw(chain["line"].implementation(), segs, fb, colour)
         elif item.kind == "fill":
             region_stage.flood_fill(chain["region_fill"].implementation(), fb, item.seed, colour,
                                     item.connectivity, return_mask=False)

@@ -148,17 +148,20 @@ class Fragments:
         return self
 
 
-def check_fragment_budget(segments: Segments) -> None:
-    """Refuse a batch whose output would exceed MAX_FRAGMENTS (memory guard)."""
-    total = int(segments.fragment_counts().sum()) if segments.n else 0
+def check_fragment_budget(segments: Segments, per_step: int = 1) -> None:
+    """Refuse a batch whose output would exceed MAX_FRAGMENTS (memory guard).
+
+    ``per_step`` is the most pixels a variant emits per major-axis step: 1
+    for the ``line`` stage, 2 for antialiased lines (``line_aa``)."""
+    total = int((per_step * segments.fragment_counts()).sum()) if segments.n else 0
     if total > MAX_FRAGMENTS:
         raise InputError("segments", f"would produce {total} fragments, more than the limit {MAX_FRAGMENTS}")
 
 
-def rasterize(impl, segments) -> Fragments:
+def rasterize(impl, segments, per_step: int = 1) -> Fragments:
     """Validate ``segments`` once and run ``impl.rasterize`` on them."""
     segs = segments if isinstance(segments, Segments) else Segments.from_array(segments)
-    check_fragment_budget(segs)
+    check_fragment_budget(segs, per_step)
     return impl.rasterize(segs)
 
 
@@ -182,13 +185,16 @@ def scatter(fragments: Fragments, framebuffer: np.ndarray, colours: np.ndarray) 
         framebuffer[j[k], i[k]] = val
 
 
-def draw(impl, segments, framebuffer, colours) -> None:
-    """Validate once, then draw the segments into ``framebuffer`` with ``impl``."""
+def draw(impl, segments, framebuffer, colours, per_step: int = 1) -> None:
+    """Validate once, then draw the segments into ``framebuffer`` with ``impl``.
+
+    A variant's own ``draw`` may skip the fragment budget when its cost is
+    bounded by the visible extent (Bresenham clips to the buffer first)."""
     segs = segments if isinstance(segments, Segments) else Segments.from_array(segments)
     fb = as_framebuffer(framebuffer)
     cols = as_colours(colours, segs.n, fb)
     if hasattr(impl, "draw"):
         impl.draw(segs, fb, cols)
     else:
-        check_fragment_budget(segs)
+        check_fragment_budget(segs, per_step)
         scatter(impl.rasterize(segs).check(segs.n), fb, cols)

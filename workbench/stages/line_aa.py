@@ -17,4 +17,18 @@ optionally ``draw(segments, framebuffer, colours)`` which blends
 ``c * colour + (1 - c) * destination``.
 """
 
-from .line import Fragments, Segments, check_fragment_budget, draw, rasterize, scatter  # noqa: F401
+from . import line as _line
+from .line import Fragments, Segments, check_fragment_budget, scatter  # noqa: F401
+
+#: An antialiased line emits at most two pixels per major-axis step.
+PER_STEP = 2
+
+
+def rasterize(impl, segments) -> Fragments:
+    """Validate ``segments`` once (with the two-pixels-per-step budget) and rasterize."""
+    return _line.rasterize(impl, segments, per_step=PER_STEP)
+
+
+def draw(impl, segments, framebuffer, colours) -> None:
+    """Validate once and draw (blend) the segments into ``framebuffer``."""
+    _line.draw(impl, segments, framebuffer, colours, per_step=PER_STEP)
