@@ -50,6 +50,7 @@ class StageSpec:
     contract: str
     reference: str = ""
     checks: str = ""  # module of contract checks (default: workbench.testing.<name>)
+    default: str = ""  # algorithm used for rendering when none is chosen (default: the reference's)
 
     @property
     def checks_module(self) -> str:
@@ -251,8 +252,11 @@ class Registry:
         return candidates[0]
 
     def default(self, stage: str) -> Variant:
-        """The stage's default variant for rendering: its reference algorithm on the fastest backend."""
+        """The stage's default variant for rendering: its ``default`` algorithm
+        (else its reference's algorithm) on the fastest available backend."""
         spec = self.stage(stage)
+        if spec.default and any(v.algorithm == spec.default for v in self.variants(stage)):
+            return self.resolve(stage, spec.default)
         ref = self._variants.get(spec.reference)
         if ref is None:
             raise UnknownVariantError(f"stage {stage!r} has no registered reference variant {spec.reference!r}")

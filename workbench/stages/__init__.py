@@ -27,11 +27,11 @@ def workbench_stages():
         StageSpec("polyfill", "Polygon fill",
                   "Polygons of several contours to covered pixel spans, odd-even or nonzero rule, "
                   "decided exactly at pixel centres (textbook 6.10).",
-                  "workbench.stages.polyfill", reference="polyfill/crossing@reference"),
+                  "workbench.stages.polyfill", reference="polyfill/crossing@reference", default="scanline"),
         StageSpec("triangulate", "Polygon triangulation",
                   "Simple (possibly concave) polygons to triangles (textbook 2.4.4).",
                   "workbench.stages.triangulate", reference="triangulate/ear_clipping@reference"),
         StageSpec("region_fill", "Region (seed) fill",
                   "The connected region of the seed's value, from a seed pixel (textbook 6.10).",
-                  "workbench.stages.region_fill", reference="region_fill/flood@reference"),
+                  "workbench.stages.region_fill", reference="region_fill/flood@reference", default="span"),
     ]
