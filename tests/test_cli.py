@@ -153,5 +153,10 @@ def test_demo(capsys, tmp_path):
     assert len(pngs) >= 3 * 2
     for p in pngs:
         assert f"]({p.name})" in index
-    # Exact variants of one stage draw identical pictures.
-    assert "polyfill/scanline@numba | " in index
+    # Exact variants of one stage draw identical pictures: every polygon-fill
+    # and region-fill alternative differs from the default in 0 pixels.
+    rows = [r.split("|") for r in index.splitlines() if r.startswith("| ")]
+    exact = [r for r in rows if r[2].strip().startswith(("polyfill/", "region_fill/"))]
+    assert exact, "no fill alternatives drawn"
+    for r in exact:
+        assert r[4].strip() == "0", r
