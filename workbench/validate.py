@@ -28,10 +28,25 @@ def as_float_array(value, argument: str, shape_tail: tuple[int, ...] | None = No
         raise InputError(argument, f"must hold real numbers, got dtype {arr.dtype}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     _check_shape(arr, argument, shape_tail)
-    if finite and arr.size and not np.isfinite(arr).all():
+    if finite:
+        max_abs(arr, argument)
+    return arr
+
+
+def max_abs(arr: np.ndarray, argument: str) -> float:
+    """The largest |element| of a float array, refusing NaN and inf.
+
+    Two reductions (min and max, which propagate NaN) and no temporary
+    array: validation stays a small fraction of a stage's cost on large
+    batches.  The slow search for the offending index runs only on error.
+    """
+    if not arr.size:
+        return 0.0
+    lo, hi = float(arr.min()), float(arr.max())
+    if not (np.isfinite(lo) and np.isfinite(hi)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise InputError(argument, f"must be finite, found {arr[tuple(bad)]} at index {tuple(int(b) for b in bad)}")
-    return arr
+    return max(-lo, hi)
 
 
 def as_int_array(value, argument: str, shape_tail: tuple[int, ...] | None = None,

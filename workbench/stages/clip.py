@@ -48,7 +48,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..validate import as_float_array
+from ..validate import as_float_array, max_abs
+
+#: Below this magnitude p1 - p0 cannot overflow float64 (|p1 - p0| <= 2**1023).
+_NO_OVERFLOW = 2.0 ** 1022
 
 
 @dataclass(frozen=True)
@@ -125,18 +128,19 @@ class ClipResult:
                 raise InputError(argument, "accepted rows need 0 <= t0 <= t1 <= 1")
         if (~acc).any():
             rej = ~acc
-            if not (np.isnan(self.p0[rej]).all() and np.isnan(self.t0[rej]).all()):
+            if not all(np.isnan(a[rej]).all() for a in (self.p0, self.p1, self.t0, self.t1)):
                 raise InputError(argument, "rejected rows must hold NaN")
         return self
 
 
 def check_segments(p0, p1, dim: int, argument: str = "segments") -> tuple[np.ndarray, np.ndarray]:
     """Validate a batch of segment endpoints of dimension ``dim`` (2 or 4)."""
-    a = as_float_array(p0, argument + ".p0", (dim,))
-    b = as_float_array(p1, argument + ".p1", (dim,))
+    a = as_float_array(p0, argument + ".p0", (dim,), finite=False)
+    b = as_float_array(p1, argument + ".p1", (dim,), finite=False)
     if a.shape != b.shape:
         raise InputError(argument, f"p0 and p1 differ in shape: {a.shape} vs {b.shape}")
-    if a.size:
+    extent = max(max_abs(a, argument + ".p0"), max_abs(b, argument + ".p1"))
+    if extent > _NO_OVERFLOW:
         with np.errstate(over="ignore", invalid="ignore"):
             d = b - a
         if not np.isfinite(d).all():
