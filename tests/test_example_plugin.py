@@ -52,3 +52,11 @@ def test_docs_worked_example_is_this_plugin():
     doc = (ROOT / "docs" / "plugins.md").read_text()
     src = (ROOT / "tests" / "example_plugin" / "wb_example_plugin.py").read_text()
     assert src.strip() in doc
+
+
+def test_example_plugin_doctest():
+    import doctest
+
+    import wb_example_plugin
+
+    assert doctest.testmod(wb_example_plugin).failed == 0
