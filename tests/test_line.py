@@ -227,7 +227,7 @@ def test_nearly_flat_line(variant):
 @pytest.mark.parametrize("bad", [
     [[0.5, 0, 3, 3]], [[np.nan, 0, 1, 1]], [[0, np.inf, 1, 1]], [[0, 0, 1]], [[[0, 0, 1, 1]]],
     np.array([[0, 0, 1, 1]], dtype=object), np.array([["0", "0", "1", "1"]]), np.array([[True, False, True, True]]),
-    [[0, 0, 2 ** 24 + 1, 0]]])
+    [[0, 0, 2 ** 24 + 1, 0]], [[0, 0, 1e15, 1]], [[1e300, 0, 0, 0]], [[-1e300, 1e300, 0, 0]]])
 def test_bad_segments(bad):
     impl = get_registry().get("line/bresenham@reference").implementation()
     with pytest.raises(InputError) as exc:
