@@ -3,6 +3,8 @@
     workbench list [--stage S] [--json]       every variant and its availability
     workbench draw SCENE.toml -o out.png [--use STAGE=ALGORITHM[@BACKEND] ...] [--explain]
     workbench demo [--out DIR]                draw the example scenes with every variant
+    workbench report [RESULTS] [--benchmarks B.json ...] --out DIR
+                                              figures, galleries, HTML and Markdown
 
 Every command has ``--help``.  Bad input (a malformed scene, an unknown
 variant) prints one clear error line and exits with status 2, never a
@@ -177,6 +179,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="folder of example scenes (default: ./examples, the repository's)")
     pm.add_argument("--quiet", action="store_true", help="no progress bar")
     pm.set_defaults(func=cmd_demo)
+
+    from .report.cli import add_parser as add_report_parser
+
+    add_report_parser(sub)
     return p
 
 
