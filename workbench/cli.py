@@ -5,6 +5,8 @@
     workbench demo [--out DIR]                draw the example scenes with every variant
     workbench report [RESULTS] [--benchmarks B.json ...] --out DIR
                                               figures, galleries, HTML and Markdown
+    workbench check-plugin MODULE_OR_DISTRIBUTION [--max-examples N] [--json]
+                                              run the conformance suite on a plugin
 
 Every command has ``--help``.  Bad input (a malformed scene, an unknown
 variant) prints one clear error line and exits with status 2, never a
@@ -183,6 +185,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .report.cli import add_parser as add_report_parser
 
     add_report_parser(sub)
+
+    from .checkplugin import add_parser as add_check_plugin
+
+    add_check_plugin(sub)
     return p
 
 

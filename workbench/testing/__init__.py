@@ -42,9 +42,12 @@ def contract(stage: str) -> Callable[[Check], Check]:
     return deco
 
 
-def checks_for(variant: Variant) -> list[Check]:
-    """The contract checks that apply to ``variant`` (importing its stage's check module)."""
-    spec = get_registry().stage(variant.stage)
+def checks_for(variant: Variant, registry=None) -> list[Check]:
+    """The contract checks that apply to ``variant`` (importing its stage's check module).
+
+    ``registry`` is the registry that knows the variant's stage (default: the
+    process-wide one); a plugin that defines its own stage passes its own."""
+    spec = (registry or get_registry()).stage(variant.stage)
     importlib.import_module(spec.checks_module)
     return list(_CHECKS.get(variant.stage, []))
 
