@@ -41,7 +41,7 @@ def test_list_one_stage(capsys):
     assert code == 2 and "known stages" in err
 
 
-@pytest.mark.parametrize("command", [[], ["list"], ["draw"], ["demo"], ["report"], ["check-plugin"]])
+@pytest.mark.parametrize("command", [[], ["list"], ["draw"], ["demo"], ["report"], ["check-plugin"], ["compare"]])
 def test_help(command):
     out = subprocess.run([sys.executable, "-m", "workbench.cli", *command, "--help"],
                          capture_output=True, text=True)

@@ -16,7 +16,7 @@ def test_readme_starts_with_two_commands():
     first_block = text.index("```")
     assert text[:first_block].count("\n") < 6, "the commands must come first"
     main_job, tests = _commands()
-    assert "workbench demo" in main_job and "pip install" in main_job
+    assert "workbench compare" in main_job and "workbench report" in main_job and "pip install" in main_job
     assert "pytest" in tests and "pip install" in tests
 
 

@@ -3,6 +3,8 @@
     workbench list [--stage S] [--json]       every variant and its availability
     workbench draw SCENE.toml -o out.png [--use STAGE=ALGORITHM[@BACKEND] ...] [--explain]
     workbench demo [--out DIR]                draw the example scenes with every variant
+    workbench compare [EXPERIMENT.toml] --out DIR [--workers N | --cluster ADDR]
+                                              time and score variants side by side
     workbench report [RESULTS] [--benchmarks B.json ...] --out DIR
                                               figures, galleries, HTML and Markdown
     workbench check-plugin MODULE_OR_DISTRIBUTION [--max-examples N] [--json]
@@ -181,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="folder of example scenes (default: ./examples, the repository's)")
     pm.add_argument("--quiet", action="store_true", help="no progress bar")
     pm.set_defaults(func=cmd_demo)
+
+    from .experiment.cli import add_parser as add_compare_parser
+
+    add_compare_parser(sub)
 
     from .report.cli import add_parser as add_report_parser
 

@@ -132,6 +132,12 @@ def maze(size: int = 2048, corridor: int = 3, seed: int = 0) -> np.ndarray:
     pixel is 4-connected to pixel (1, 1) (a flood fill from the corner fills
     the whole maze, walking its full length).
     """
+    from .errors import InputError
+
+    if isinstance(corridor, bool) or not isinstance(corridor, int) or corridor < 1:
+        raise InputError("corridor", f"must be a positive integer, got {corridor!r}")
+    if isinstance(size, bool) or not isinstance(size, int) or size < corridor + 2:
+        raise InputError("size", f"must be an integer >= corridor + 2 = {corridor + 2}, got {size!r}")
     pitch = corridor + 1
     cw = ch = (size - 1) // pitch
     east, north = _maze_cells(cw, ch, seed)
