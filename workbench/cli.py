@@ -209,6 +209,10 @@ def main(argv: list[str] | None = None) -> int:
     except WorkbenchError as exc:
         print(f"workbench {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # files the user named: unreadable, unwritable, a folder...
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"workbench {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"workbench {args.command}: interrupted", file=sys.stderr)
         return 130

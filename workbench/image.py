@@ -47,10 +47,16 @@ def save_png(framebuffer: np.ndarray, path) -> Path:
     if fb.ndim == 3 and fb.shape[2] == 1:
         fb = fb[:, :, 0]
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise InputError("output", f"{path} is a folder; give a file name such as {path / 'out.png'}")
     tmp = path.with_name(path.name + ".tmp")
-    Image.fromarray(to_upright(fb)).save(tmp, format="PNG")
-    tmp.replace(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(to_upright(fb)).save(tmp, format="PNG")
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise InputError("output", f"cannot write {path}: {exc.strerror or exc}") from None
     return path
 
 

@@ -112,10 +112,14 @@ def load_scene(path) -> Scene2D:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SceneError("scene", f"cannot read {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError("scene", f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError("scene", f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError("scene", f"{path}: arrays or tables nested too deeply") from None
     scene = parse_scene(data)
     scene.source = str(path)
     return scene
@@ -196,7 +200,7 @@ def _fill(raw, key, w, h) -> Item:
     if not (0 <= seed[0] < w and 0 <= seed[1] < h):
         raise SceneError(key + ".seed", f"pixel {seed} is outside the {w}x{h} canvas")
     conn = raw.get("connectivity", 4)
-    if conn not in (4, 8) or isinstance(conn, bool):
+    if not isinstance(conn, int) or isinstance(conn, bool) or conn not in (4, 8):
         raise SceneError(key + ".connectivity", f"must be 4 or 8, got {conn!r}")
     return Item("fill", _colour(raw.get("colour", [255, 255, 255]), key + ".colour"), key,
                 seed=(seed[0], seed[1]), connectivity=conn)

@@ -61,6 +61,8 @@ def as_int_array(value, argument: str, shape_tail: tuple[int, ...] | None = None
         arr = np.asarray(value)
     except Exception as exc:
         raise InputError(argument, f"cannot be read as an array ({exc})") from None
+    if arr.dtype.kind == "O":
+        raise InputError(argument, "must be a rectangular array of integers (ragged or mixed input)")
     if arr.dtype.kind == "f":
         if arr.size and not np.isfinite(arr).all():
             raise InputError(argument, "must be finite integers, found NaN or inf")
@@ -74,8 +76,11 @@ def as_int_array(value, argument: str, shape_tail: tuple[int, ...] | None = None
         raise InputError(argument, "integers out of the int64 range")
     arr = np.ascontiguousarray(arr, dtype=np.int64)
     _check_shape(arr, argument, shape_tail)
-    if bound is not None and arr.size and np.abs(arr).max() > bound:
-        raise InputError(argument, f"coordinates must satisfy |c| <= {bound}, found {int(np.abs(arr).max())}")
+    if bound is not None and arr.size:
+        lo, hi = int(arr.min()), int(arr.max())  # no abs(): abs(-2**63) overflows int64
+        if lo < -bound or hi > bound:
+            worst = lo if -lo > hi else hi
+            raise InputError(argument, f"coordinates must satisfy |c| <= {bound}, found {worst}")
     return arr
 
 
@@ -98,30 +103,69 @@ def as_image_size(width, height) -> tuple[int, int]:
     return int(width), int(height)
 
 
+#: Frame-buffer and image dtypes the stages accept: native byte order, at most 8 bytes.
+SUPPORTED_KINDS = "biuf"
+
+
+def check_pixel_dtype(dtype: np.dtype, argument: str) -> None:
+    """Refuse dtypes the compiled backends cannot address: byte-swapped
+    (big-endian on this machine), float16 and extended precision (> 8 bytes)."""
+    if dtype.kind not in SUPPORTED_KINDS:
+        raise InputError(argument, f"must have a numeric or bool dtype, got {dtype}")
+    if not dtype.isnative:
+        raise InputError(argument, f"dtype {dtype} is not in native byte order; convert with .astype({dtype.newbyteorder('=').str!r})")
+    if dtype.itemsize > 8 or (dtype.kind == "f" and dtype.itemsize < 4):
+        raise InputError(argument, f"dtype {dtype} is not supported; use float32 or float64")
+
+
 def as_framebuffer(framebuffer, argument: str = "framebuffer") -> np.ndarray:
-    """Check a frame buffer: a writeable numpy array of shape (H, W) or (H, W, C)."""
+    """Check a frame buffer: a writeable numpy array of shape (H, W) or (H, W, C)
+    with a native bool, integer, float32 or float64 dtype."""
     if not isinstance(framebuffer, np.ndarray):
         raise InputError(argument, f"must be a numpy array, got {type(framebuffer).__name__}")
     if framebuffer.ndim not in (2, 3) or framebuffer.shape[0] < 1 or framebuffer.shape[1] < 1:
         raise InputError(argument, f"must have shape (H, W) or (H, W, C), got {framebuffer.shape}")
     if not framebuffer.flags.writeable:
         raise InputError(argument, "must be writeable")
-    if framebuffer.dtype.kind not in "biuf":
-        raise InputError(argument, f"must have a numeric dtype, got {framebuffer.dtype}")
+    check_pixel_dtype(framebuffer.dtype, argument)
     return framebuffer
+
+
+def as_pixel_values(values, dtype: np.dtype, argument: str) -> np.ndarray:
+    """Convert colour / fill values to a buffer's dtype, refusing what would
+    wrap or truncate: NaN and inf always; for integer buffers, fractions and
+    values outside the dtype's range; for bool buffers, anything but 0 and 1."""
+    try:
+        arr = np.asarray(values)
+    except Exception as exc:
+        raise InputError(argument, f"cannot be read as numbers ({exc})") from None
+    if arr.dtype.kind not in "biuf":
+        raise InputError(argument, f"must be numeric, got {arr.dtype} ({values!r})")
+    if not arr.size:
+        return arr.astype(dtype)
+    if arr.dtype.kind == "f" and not np.isfinite(arr).all():
+        raise InputError(argument, "must be finite")
+    if dtype.kind in "iub":
+        if arr.dtype.kind == "f" and not (arr == np.round(arr)).all():
+            raise InputError(argument, f"must be whole numbers for a {dtype} buffer, found {arr[arr != np.round(arr)].flat[0]}")
+        lo, hi = (0, 1) if dtype.kind == "b" else (np.iinfo(dtype).min, np.iinfo(dtype).max)
+        if arr.min() < lo or arr.max() > hi:
+            raise InputError(argument, f"must lie in [{lo}, {hi}] for a {dtype} buffer, found {arr.min() if arr.min() < lo else arr.max()}")
+    return arr.astype(dtype)
 
 
 def as_colours(colours, n: int, framebuffer: np.ndarray, argument: str = "colours") -> np.ndarray:
     """Colours for ``n`` primitives, broadcast to (n, C) (or (n,) for a (H, W) buffer)
-    in the frame buffer's dtype.  One colour broadcasts to every primitive."""
-    arr = np.asarray(colours)
-    if arr.dtype.kind not in "biuf":
-        raise InputError(argument, f"must be numeric, got dtype {arr.dtype}")
+    in the frame buffer's dtype.  One colour broadcasts to every primitive.
+    Values that the buffer's dtype cannot hold exactly are refused (see
+    :func:`as_pixel_values`), never wrapped."""
+    arr = as_pixel_values(colours, framebuffer.dtype, argument)
     channels = () if framebuffer.ndim == 2 else (framebuffer.shape[2],)
     if arr.ndim == len(channels):
-        arr = np.broadcast_to(arr, (n,) + channels)
+        try:
+            arr = np.broadcast_to(arr, (n,) + channels)
+        except ValueError:
+            raise InputError(argument, f"one colour must have shape {channels}, got {arr.shape}") from None
     if arr.shape != (n,) + channels:
         raise InputError(argument, f"must have shape {(n,) + channels} (one colour per primitive), got {arr.shape}")
-    if arr.dtype.kind == "f" and arr.size and not np.isfinite(arr).all():
-        raise InputError(argument, "must be finite")
-    return np.ascontiguousarray(arr, dtype=framebuffer.dtype)
+    return np.ascontiguousarray(arr)

@@ -37,6 +37,33 @@ def _orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
+_INT64_MIN = np.iinfo(np.int64).min
+
+
+@numba.njit(cache=True, nogil=True)
+def _extreme_turn(x, y, n):
+    """The orientation sign of a simple contour from its lowest-leftmost vertex.
+
+    Twice a simple polygon's area lies in [-2**63, 2**63] (it is at most twice
+    its bounding box, whose sides are at most 2**31 fixed-point units), so the
+    int64 shoelace sum, exact modulo 2**64, is ambiguous only when it wraps to
+    -2**63: the polygon is then its whole bounding box at the coordinate limit.
+    The turn at the lowest-leftmost vertex (neighbours that repeat it skipped)
+    has the polygon's orientation.  Returns +1 or -1."""
+    m = 0
+    for k in range(1, n):
+        if y[k] < y[m] or (y[k] == y[m] and x[k] < x[m]):
+            m = k
+    a = (m - 1) % n
+    while a != m and x[a] == x[m] and y[a] == y[m]:
+        a = (a - 1) % n
+    b = (m + 1) % n
+    while b != m and x[b] == x[m] and y[b] == y[m]:
+        b = (b + 1) % n
+    t = _orient(x[a], y[a], x[m], y[m], x[b], y[b])
+    return 1 if t >= 0 else -1
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _in_box(ax, ay, bx, by, rx, ry):
     return min(ax, bx) <= rx <= max(ax, bx) and min(ay, by) <= ry <= max(ay, by)
@@ -155,6 +182,8 @@ def ear_clip_kernel(xy, contour_start, polygon_start, tri_start, tri, prim, stat
             twice_area = 0
             for k in range(1, n - 1):
                 twice_area += _orient(x[0], y[0], x[k], y[k], x[k + 1], y[k + 1])
+            if twice_area == _INT64_MIN:
+                twice_area = _extreme_turn(x, y, n)
             for k in range(n):
                 order[k] = k if twice_area >= 0 else n - 1 - k
                 X[k] = x[order[k]]

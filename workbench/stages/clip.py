@@ -134,9 +134,18 @@ class ClipResult:
 
 
 def check_segments(p0, p1, dim: int, argument: str = "segments") -> tuple[np.ndarray, np.ndarray]:
-    """Validate a batch of segment endpoints of dimension ``dim`` (2 or 4)."""
-    a = as_float_array(p0, argument + ".p0", (dim,), finite=False)
-    b = as_float_array(p1, argument + ".p1", (dim,), finite=False)
+    """Validate a batch of segment endpoints of dimension ``dim`` (2 or 4).
+    An empty batch (``[]``, or any array of size 0) is valid: the result is empty."""
+    def arr(value, name):
+        if isinstance(value, (list, tuple)) and len(value) == 0:
+            value = np.zeros((0, dim))
+        a = as_float_array(value, name, None, finite=False)
+        if a.size == 0 and a.ndim == 1:
+            a = a.reshape(0, dim)
+        return as_float_array(a, name, (dim,), finite=False)
+
+    a = arr(p0, argument + ".p0")
+    b = arr(p1, argument + ".p1")
     if a.shape != b.shape:
         raise InputError(argument, f"p0 and p1 differ in shape: {a.shape} vs {b.shape}")
     extent = max(max_abs(a, argument + ".p0"), max_abs(b, argument + ".p1"))

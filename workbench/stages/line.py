@@ -73,7 +73,10 @@ class Segments:
         shapes and |coordinates| > MAX_COORD raise :class:`InputError`.
         An empty (0, 4) batch is valid and draws nothing.
         """
-        arr = np.asarray(segments) if not isinstance(segments, np.ndarray) else segments
+        try:
+            arr = np.asarray(segments) if not isinstance(segments, np.ndarray) else segments
+        except Exception as exc:  # ragged lists
+            raise InputError(argument, f"must be an (N, 4) array of pixel endpoints ({exc})") from None
         if arr.ndim == 1 and arr.shape[0] == 4:
             arr = arr[None, :]
         if arr.size == 0 and arr.ndim <= 2:
@@ -94,6 +97,18 @@ class Segments:
         if a.size and max(np.abs(a).max(), np.abs(b).max()) > MAX_COORD:
             raise InputError(argument, f"window coordinates must satisfy |c| <= {MAX_COORD}")
         return cls.from_array(np.floor(np.concatenate([a, b], axis=1)).astype(np.int64), argument)
+
+    def checked(self, argument: str = "segments") -> "Segments":
+        """Re-validate a batch built directly (not through from_array): equal
+        length 1-D integer arrays within MAX_COORD."""
+        cols = [self.i0, self.j0, self.i1, self.j1]
+        if not all(isinstance(c, np.ndarray) and c.ndim == 1 and c.shape == self.i0.shape for c in cols):
+            raise InputError(argument, "i0, j0, i1, j1 must be 1-D numpy arrays of equal length")
+        if all(c.dtype == np.int64 and c.flags.c_contiguous for c in cols):
+            for c in cols:
+                as_int_array(c, argument, bound=MAX_COORD)  # range check only, no copy
+            return self
+        return Segments.from_array(np.stack(cols, axis=1), argument)
 
     def as_array(self) -> np.ndarray:
         return np.stack([self.i0, self.j0, self.i1, self.j1], axis=1)
@@ -158,9 +173,13 @@ def check_fragment_budget(segments: Segments, per_step: int = 1) -> None:
         raise InputError("segments", f"would produce {total} fragments, more than the limit {MAX_FRAGMENTS}")
 
 
+def _segments(segments) -> Segments:
+    return segments.checked() if isinstance(segments, Segments) else Segments.from_array(segments)
+
+
 def rasterize(impl, segments, per_step: int = 1) -> Fragments:
     """Validate ``segments`` once and run ``impl.rasterize`` on them."""
-    segs = segments if isinstance(segments, Segments) else Segments.from_array(segments)
+    segs = _segments(segments)
     check_fragment_budget(segs, per_step)
     return impl.rasterize(segs)
 
@@ -190,7 +209,7 @@ def draw(impl, segments, framebuffer, colours, per_step: int = 1) -> None:
 
     A variant's own ``draw`` may skip the fragment budget when its cost is
     bounded by the visible extent (Bresenham clips to the buffer first)."""
-    segs = segments if isinstance(segments, Segments) else Segments.from_array(segments)
+    segs = _segments(segments)
     fb = as_framebuffer(framebuffer)
     cols = as_colours(colours, segs.n, fb)
     if hasattr(impl, "draw"):

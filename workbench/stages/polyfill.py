@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..validate import as_colours, as_float_array, as_framebuffer, as_image_size
+from ..validate import as_colours, as_float_array, as_framebuffer, as_image_size, as_int_array
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
@@ -91,8 +91,8 @@ class Polygons:
             raise InputError(argument + ".vertices",
                              f"coordinates must satisfy |c| <= {MAX_COORD} (fixed-point range), "
                              f"found {np.abs(v).max():g}")
-        cs = np.ascontiguousarray(np.asarray(contour_start), dtype=np.int64)
-        ps = np.ascontiguousarray(np.asarray(polygon_start), dtype=np.int64)
+        cs = as_int_array(contour_start, argument + ".contour_start")
+        ps = as_int_array(polygon_start, argument + ".polygon_start")
         if cs.ndim != 1 or cs.shape[0] < 1 or cs[0] != 0 or cs[-1] != v.shape[0] or (np.diff(cs) < 0).any():
             raise InputError(argument + ".contour_start",
                              "must be non-decreasing offsets from 0 to the number of vertices")
@@ -102,6 +102,10 @@ class Polygons:
         n = ps.shape[0] - 1
         if np.ndim(rule) == 0:
             r = np.full(n, parse_rule(rule, argument + ".rule"), dtype=np.uint8)
+        elif isinstance(rule, np.ndarray) and rule.dtype == np.uint8:
+            r = np.ascontiguousarray(rule)
+            if r.shape != (n,):
+                raise InputError(argument + ".rule", f"needs one rule per polygon ({n}), got {r.shape[0]}")
         else:
             r = np.array([parse_rule(x, argument + ".rule") for x in rule], dtype=np.uint8)
             if r.shape != (n,):
@@ -112,8 +116,14 @@ class Polygons:
     def from_contours(cls, polygons, rule=EVEN_ODD, argument: str = "polygons") -> "Polygons":
         """From nested lists: polygons -> contours -> (x, y) vertices."""
         verts, cs, ps = [], [0], [0]
+        if isinstance(polygons, (str, bytes)) or not hasattr(polygons, "__iter__"):
+            raise InputError(argument, f"must be a sequence of polygons (each a sequence of contours), got {type(polygons).__name__}")
         for p, contours in enumerate(polygons):
+            if isinstance(contours, (str, bytes)) or not hasattr(contours, "__iter__"):
+                raise InputError(f"{argument}[{p}]", f"must be a sequence of contours, got {contours!r}")
             for c, contour in enumerate(contours):
+                if not hasattr(contour, "__len__"):
+                    raise InputError(f"{argument}[{p}][{c}]", f"must be a sequence of (x, y) vertices, got {contour!r}")
                 a = as_float_array(contour, f"{argument}[{p}][{c}]", (2,)) if len(contour) else np.zeros((0, 2))
                 verts.append(a)
                 cs.append(cs[-1] + a.shape[0])
@@ -124,7 +134,10 @@ class Polygons:
     @classmethod
     def from_triangles(cls, triangles, rule=EVEN_ODD, argument: str = "triangles") -> "Polygons":
         """From a (T, 3, 2) array of triangles: one single-contour polygon each."""
-        t = np.asarray(triangles)
+        try:
+            t = np.asarray(triangles, dtype=np.float64)
+        except Exception as exc:
+            raise InputError(argument, f"must be a (T, 3, 2) array of vertices ({exc})") from None
         if t.ndim != 3 or t.shape[1:] != (3, 2):
             raise InputError(argument, f"must have shape (T, 3, 2), got {t.shape}")
         n = t.shape[0]
@@ -153,7 +166,19 @@ class Polygons:
                         np.full(self.n_polygons, parse_rule(rule), dtype=np.uint8))
 
     def translated(self, dx: float, dy: float) -> "Polygons":
-        return Polygons(self.vertices + np.array([dx, dy]), self.contour_start, self.polygon_start, self.rule)
+        """The batch moved by (dx, dy), validated again (the range may be left)."""
+        return Polygons.from_arrays(self.vertices + np.array([dx, dy]), self.contour_start,
+                                    self.polygon_start, self.rule)
+
+    def checked(self, argument: str = "polygons") -> "Polygons":
+        """Re-validate a batch that may have been built directly (a dataclass
+        accepts anything): the same checks as :meth:`from_arrays`, O(V)."""
+        if not isinstance(self.rule, np.ndarray) or self.rule.dtype != np.uint8:
+            raise InputError(argument + ".rule", "must be a uint8 array (use Polygons.from_arrays)")
+        out = Polygons.from_arrays(self.vertices, self.contour_start, self.polygon_start, self.rule, argument)
+        if ((out.rule != EVEN_ODD) & (out.rule != NONZERO)).any():
+            raise InputError(argument + ".rule", "must hold EVEN_ODD (0) or NONZERO (1)")
+        return out
 
 
 @dataclass(frozen=True)
@@ -227,7 +252,7 @@ def fill(impl, polygons: Polygons, width, height) -> Spans:
     if not isinstance(polygons, Polygons):
         raise InputError("polygons", f"must be a Polygons batch, got {type(polygons).__name__}")
     w, h = as_image_size(width, height)
-    return impl.fill(polygons, w, h)
+    return impl.fill(polygons.checked(), w, h)
 
 
 def paint_spans(spans: Spans, framebuffer: np.ndarray, colours: np.ndarray) -> None:
@@ -241,6 +266,7 @@ def draw(impl, polygons: Polygons, framebuffer, colours) -> None:
     fb = as_framebuffer(framebuffer)
     if not isinstance(polygons, Polygons):
         raise InputError("polygons", f"must be a Polygons batch, got {type(polygons).__name__}")
+    polygons = polygons.checked()
     cols = as_colours(colours, polygons.n_polygons, fb)
     if hasattr(impl, "draw"):
         impl.draw(polygons, fb, cols)

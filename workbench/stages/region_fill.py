@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..validate import as_pixel_values
 
 
 def check_seed_image(image, seed, connectivity) -> tuple[np.ndarray, int, int, int]:
@@ -32,8 +33,8 @@ def check_seed_image(image, seed, connectivity) -> tuple[np.ndarray, int, int, i
         raise InputError("image", f"must be a numpy array, got {type(image).__name__}")
     if image.ndim not in (2, 3) or image.shape[0] < 1 or image.shape[1] < 1:
         raise InputError("image", f"must have shape (H, W) or (H, W, C), got {image.shape}")
-    if image.dtype.kind not in "biuf":
-        raise InputError("image", f"must have a numeric dtype, got {image.dtype}")
+    if image.dtype.kind not in "biuf" or image.dtype.itemsize > 8:
+        raise InputError("image", f"must have a numeric or bool dtype of at most 8 bytes, got {image.dtype}")
     try:
         si, sj = seed
     except (TypeError, ValueError):
@@ -68,10 +69,10 @@ def flood_fill(impl, image, seed, value, connectivity: int = 4, return_mask: boo
     img, si, sj, conn = check_seed_image(image, seed, connectivity)
     if not img.flags.writeable:
         raise InputError("image", "must be writeable")
-    val = np.asarray(value)
     chans = () if img.ndim == 2 else (img.shape[2],)
+    val = as_pixel_values(value, img.dtype, "value") if img.dtype.kind != "f" else _float_value(value, img.dtype)
     try:
-        val = np.broadcast_to(val, chans).astype(img.dtype)
+        val = np.broadcast_to(val, chans)
     except ValueError:
         raise InputError("value", f"must broadcast to {chans or 'a scalar'}, got shape {val.shape}") from None
     work = img[:, :, 0] if img.ndim == 3 and img.shape[2] == 1 else img
@@ -81,3 +82,15 @@ def flood_fill(impl, image, seed, value, connectivity: int = 4, return_mask: boo
     mask = impl.region(work, si, sj, conn)
     img[mask] = val
     return mask
+
+
+def _float_value(value, dtype) -> np.ndarray:
+    """Fill values for float images: any real number, NaN and inf included
+    (they are legitimate float pixels), never a string or an object."""
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:
+        raise InputError("value", f"cannot be read as numbers ({exc})") from None
+    if arr.dtype.kind not in "biuf":
+        raise InputError("value", f"must be numeric, got {arr.dtype} ({value!r})")
+    return arr.astype(dtype)

@@ -66,5 +66,6 @@ def check_simple_batch(polygons: Polygons) -> None:
 
 
 def triangulate(impl, polygons: Polygons) -> Triangulation:
+    """Validate once (single contours, the fixed-point range) and triangulate."""
     check_simple_batch(polygons)
-    return impl.triangulate(polygons)
+    return impl.triangulate(polygons.checked())
