@@ -25,6 +25,8 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
+
+from workbench.testing.properties import homogeneous_segments, windows_and_segments  # noqa: E402
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -47,60 +49,9 @@ INF = float("inf")
 
 
 # --------------------------------------------------------------------------- strategies
-def _dyadic(lo=-24, hi=24, den=8):
-    return st.integers(lo * den, hi * den).map(lambda k: k / den)
+# The strategies are public in workbench.testing.properties (the conformance suite).
 
 
-@st.composite
-def windows_and_segments(draw, max_n=10, grid=False):
-    """A window and a batch of segments mixing integers, dyadic fractions,
-    arbitrary floats and the window's edges (and their float neighbours),
-    all scaled by one power of two (exactly) so magnitudes vary.  ``grid``:
-    integers and multiples of 1/8 only, unscaled (so integer translations
-    are exact)."""
-    val = st.one_of(st.integers(-12, 12).map(float), _dyadic(-12, 12))
-    xmin, xmax = sorted([draw(val), draw(val)])
-    ymin, ymax = sorted([draw(val), draw(val)])
-
-    def coord(lo, hi):
-        specials = [lo, hi, np.nextafter(lo, -INF), np.nextafter(lo, INF),
-                    np.nextafter(hi, -INF), np.nextafter(hi, INF)]
-        if grid:
-            return st.one_of(st.integers(-20, 20).map(float), _dyadic())
-        return st.one_of(st.integers(-20, 20).map(float), _dyadic(),
-                         st.floats(-30, 30, allow_nan=False, allow_infinity=False),
-                         st.sampled_from([float(s) for s in specials]))
-
-    n = draw(st.integers(0, max_n))
-    cx, cy = coord(xmin, xmax), coord(ymin, ymax)
-    p0 = [[draw(cx), draw(cy)] for _ in range(n)]
-    p1 = [[draw(cx), draw(cy)] for _ in range(n)]
-    scale = 1.0 if grid else 2.0 ** draw(st.sampled_from([0, 0, 0, -30, 20, 50, 900]))
-    p0 = np.array(p0, dtype=float).reshape(-1, 2) * scale
-    p1 = np.array(p1, dtype=float).reshape(-1, 2) * scale
-    return Window(xmin * scale, ymin * scale, xmax * scale, ymax * scale), p0, p1
-
-
-@st.composite
-def homogeneous_segments(draw, max_n=10):
-    """Homogeneous segments with w of both signs and points on the volume's
-    planes (x = +-w), through the apex and on w = 0."""
-    val = st.one_of(st.integers(-3, 3).map(float), _dyadic(-3, 3),
-                    st.floats(-3, 3, allow_nan=False, allow_infinity=False))
-
-    def point():
-        w = draw(st.one_of(val, st.just(0.0)))
-        xyz = [draw(st.one_of(val, st.just(w), st.just(-w), st.just(0.0))) for _ in range(3)]
-        return xyz + [w]
-
-    n = draw(st.integers(0, max_n))
-    p0 = np.array([point() for _ in range(n)], dtype=float).reshape(-1, 4)
-    p1 = np.array([point() for _ in range(n)], dtype=float).reshape(-1, 4)
-    scale = 2.0 ** draw(st.sampled_from([0, 0, -40, 40, 1000]))
-    return p0 * scale, p1 * scale
-
-
-# --------------------------------------------------------------------------- helpers
 def _f(v):
     return Fraction(float(v))
 

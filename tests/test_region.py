@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+
+from workbench.testing.properties import images  # noqa: E402
 import pytest
 from hypothesis import given, strategies as st
 
@@ -25,28 +27,7 @@ NUMBA = _params([v for v in VARIANTS if v.backend != "reference"])
 REFERENCE_IMPLS = {v.algorithm: v for v in VARIANTS if v.backend == "reference"}
 
 
-@st.composite
-def images(draw):
-    """Small images of few values: 0/1 with a random density, sometimes three values,
-    sometimes two channels, sometimes bool or float."""
-    h = draw(st.integers(1, 14))
-    w = draw(st.integers(1, 14))
-    seed = draw(st.integers(0, 2 ** 32 - 1))
-    rng = np.random.default_rng(seed)
-    kind = draw(st.sampled_from(["binary", "three", "two_channel", "bool", "float"]))
-    density = draw(st.floats(0.0, 1.0))
-    img = (rng.random((h, w)) < density).astype(np.uint8)
-    if kind == "three":
-        img = img + (rng.random((h, w)) < 0.2).astype(np.uint8)
-    elif kind == "two_channel":
-        img = np.dstack([img, (rng.random((h, w)) < 0.15).astype(np.uint8)])
-    elif kind == "bool":
-        img = img.astype(bool)
-    elif kind == "float":
-        img = np.where(img == 1, np.nan, 0.5)
-    si = draw(st.integers(0, w - 1))
-    sj = draw(st.integers(0, h - 1))
-    return img, (si, sj)
+# ``images`` is public in workbench.testing.properties (the conformance suite).
 
 
 @pytest.mark.parametrize("variant", ALL)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+
+from workbench.testing.properties import orthogonal, star_shaped  # noqa: E402
 import pytest
 from hypothesis import assume, given, strategies as st
 
@@ -17,48 +19,7 @@ ALL = [pytest.param(v, id=v.id, marks=() if v.available else pytest.mark.skip(re
        for v in VARIANTS]
 
 
-@st.composite
-def star_shaped(draw):
-    """A simple polygon star-shaped about its centre: vertices by increasing angle
-    (every angular gap < pi), random radii; sometimes on an integer grid
-    (collinear and repeated vertices), sometimes clockwise."""
-    n = draw(st.integers(3, 40))
-    weights = np.array(draw(st.lists(st.integers(1, 10), min_size=n, max_size=n)), dtype=float)
-    assume(weights.max() < weights.sum() / 2)
-    ang = draw(st.floats(0, 2 * np.pi)) + np.cumsum(weights) / weights.sum() * 2 * np.pi
-    radii = np.array(draw(st.lists(st.floats(0.5, 30.0), min_size=n, max_size=n)))
-    pts = np.stack([40 + radii * np.cos(ang), 40 + radii * np.sin(ang)], axis=1)
-    if draw(st.booleans()):
-        pts = pts[::-1]
-    return np.ascontiguousarray(pts)
-
-
-@st.composite
-def orthogonal(draw):
-    """An x-monotone orthogonal polygon: columns whose bottom and top follow random
-    walks (overlapping neighbours keep it simple); flat steps give collinear and
-    repeated vertices."""
-    m = draw(st.integers(1, 12))
-    widths = draw(st.lists(st.integers(1, 3), min_size=m, max_size=m))
-    b, t = [0], [draw(st.integers(1, 4))]
-    for _ in range(m - 1):
-        nb = b[-1] + draw(st.integers(-2, 2))
-        nt = max(t[-1] + draw(st.integers(-2, 2)), nb + 1)
-        if max(nb, b[-1]) >= min(nt, t[-1]):
-            nb, nt = b[-1], t[-1]
-        b.append(nb)
-        t.append(nt)
-    x = np.concatenate([[0], np.cumsum(widths)])
-    pts = []
-    for k in range(m):
-        pts += [(x[k], b[k]), (x[k + 1], b[k])]
-    for k in range(m - 1, -1, -1):
-        pts += [(x[k + 1], t[k]), (x[k], t[k])]
-    scale = draw(st.sampled_from([1.0, 2.0, 0.75, 3.3]))
-    pts = np.array(pts, dtype=float) * scale + 5.0
-    if draw(st.booleans()):
-        pts = pts[::-1]
-    return np.ascontiguousarray(pts)
+# ``star_shaped`` and ``orthogonal`` are public in workbench.testing.properties.
 
 
 def _batch(contours):
