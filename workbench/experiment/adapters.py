@@ -21,9 +21,19 @@ block (one workload at one size):
 * ``image(result, inputs)``: a uint8 (H, W, 3) frame buffer of the output,
   for galleries (None when the stage's output has no picture).
 
-Peers (OpenCV, shapely, scikit-image) are rows that do the same job with
-another library; each is listed only when its module is importable and
-applies only to the workloads where its job is the stage's job.
+Peers (OpenCV, shapely, scikit-image, pycairo, Mesa's llvmpipe through
+moderngl) are rows that do the same job with another library; each is
+listed only when it is available (its module importable, and for llvmpipe
+an EGL context creatable: :attr:`Peer.unavailable_reason` says why not)
+and applies only to the workloads where its job is the stage's job.
+
+pycairo rows draw into a cairo ImageSurface with antialiasing off, in our
+window coordinates as they are: cairo's y axis points down the surface's
+rows, so giving it our y makes surface row j our row j, which is our
+frame-buffer convention (row 0 at the bottom) with no flip, and the
+geometry (pixel centres, tie cases) the same as ours, not mirrored.
+Polygons get their snapped vertices (cairo's own 24.8 fixed point holds
+them exactly), so differences are cairo's sampling rule alone.
 
 Degenerate input: every generator accepts size 0 (an empty batch), which
 every stage handles; ``score`` on an empty subsample returns the scorer's
@@ -131,10 +141,19 @@ class Peer:
     image: Callable[[Any, dict], np.ndarray | None] | None = None
     impl: Callable[[], Any] | None = None
     description: str = ""
+    #: ``reason()``: '' when the peer can run here, else why not (checked after the module).
+    reason: Callable[[], str] | None = None
+
+    @property
+    def unavailable_reason(self) -> str:
+        """'' when the peer can run here, else why not (a missing module first)."""
+        if not _has(self.module):
+            return f"module {self.module} is not installed"
+        return self.reason() if self.reason is not None else ""
 
     @property
     def available(self) -> bool:
-        return _has(self.module)
+        return not self.unavailable_reason
 
 
 class Adapter:
@@ -173,13 +192,22 @@ class Adapter:
     def available_peers(self, workload: str) -> list[str]:
         return [p.name for p in self.peers.values() if workload in p.workloads and p.available]
 
+    def unavailable_peers(self, workload: str) -> list[dict]:
+        """``{"id", "reason"}`` for each peer of ``workload`` that cannot run here."""
+        return [{"id": p.name, "reason": p.unavailable_reason} for p in self.peers.values()
+                if workload in p.workloads and not p.available]
+
+
+def _is_variant(impl) -> bool:
+    return hasattr(impl, "implementation") and hasattr(impl, "stage")
+
 
 def _exact(stage: str, impl, *inputs) -> dict:
     """The stage's exact scorer; ``impl`` is a Variant (through
     :func:`workbench.exact.score`) or a bare implementation object (a peer)."""
     from .. import exact
 
-    if hasattr(impl, "implementation") and hasattr(impl, "stage"):
+    if _is_variant(impl):
         return exact.score(impl, *inputs)
     module, fn = exact.SCORERS[stage]
     return getattr(importlib.import_module(module), fn)(impl, *inputs)
@@ -207,6 +235,139 @@ def _cv2_polylines(aa: bool):
     return run
 
 
+def _cairo_rgb(surface) -> np.ndarray:
+    """An RGB24 ImageSurface as uint8 (H, W, 3) (cairo stores native-endian 0x00RRGGBB)."""
+    import sys
+
+    surface.flush()
+    h, w, stride = surface.get_height(), surface.get_width(), surface.get_stride()
+    a = np.ndarray((h, stride // 4, 4), np.uint8, buffer=surface.get_data())[:, :w]
+    return np.ascontiguousarray(a[:, :, 2::-1] if sys.byteorder == "little" else a[:, :, 1:4])
+
+
+def _cairo_mask(surface) -> np.ndarray:
+    """An A8 ImageSurface as a boolean (H, W) mask (alpha > 0)."""
+    surface.flush()
+    h, w, stride = surface.get_height(), surface.get_width(), surface.get_stride()
+    return np.ndarray((h, stride), np.uint8, buffer=surface.get_data())[:, :w] > 0
+
+
+def _stroke_segments(ctx, segments) -> None:
+    """One path of every segment, endpoints at the pixel centres (x + 0.5, y + 0.5), stroked."""
+    import cairo
+
+    ctx.set_antialias(cairo.ANTIALIAS_NONE)
+    ctx.set_line_width(1.0)
+    for i0, j0, i1, j1 in segments:
+        ctx.move_to(i0 + 0.5, j0 + 0.5)
+        ctx.line_to(i1 + 0.5, j1 + 0.5)
+    ctx.stroke()
+
+
+def _cairo_lines_prepare(inputs):
+    return inputs["segments"].as_array().tolist(), inputs["canvas"]
+
+
+def _cairo_lines_run(prep):
+    """bench_line.py's pycairo row: one path of all segments, antialias none, width 1, one colour."""
+    import cairo
+
+    segs, canvas = prep
+    surface = cairo.ImageSurface(cairo.FORMAT_RGB24, canvas, canvas)
+    ctx = cairo.Context(surface)
+    ctx.set_source_rgb(1.0, 1.0, 1.0)
+    _stroke_segments(ctx, segs)
+    surface.flush()
+    return surface
+
+
+def _line_box(a: np.ndarray):
+    """(i0, j0, w, h): the pixels of a segment's endpoint box (i0, j0, i1, j1) grown by 2."""
+    lo = np.minimum(a[:2], a[2:]) - 2
+    hi = np.maximum(a[:2], a[2:]) + 3
+    return int(lo[0]), int(lo[1]), int(hi[0] - lo[0]), int(hi[1] - lo[1])
+
+
+def _fragments_of(segments, coverage):
+    """Fragments of a segment-at-a-time renderer: ``coverage(k, box)`` is the bool mask of
+    segment k drawn alone over box (i0, j0, w, h); pixels come in order from p0 along the
+    major axis (then the minor axis), as the line contract orders them."""
+    from ..stages.line import Fragments
+
+    a = segments.as_array()
+    prims, iis, jjs = [], [], []
+    for k in range(segments.n):
+        box = _line_box(a[k])
+        jj, ii = np.nonzero(coverage(k, box))
+        ii, jj = ii + box[0], jj + box[1]
+        di, dj = a[k, 2] - a[k, 0], a[k, 3] - a[k, 1]
+        major, minor = ((ii - a[k, 0]) * (1 if di >= 0 else -1), (jj - a[k, 1]) * (1 if dj >= 0 else -1))
+        if abs(di) < abs(dj):
+            major, minor = minor, major
+        order = np.lexsort((minor, major))
+        prims.append(np.full(order.shape[0], k, np.int64))
+        iis.append(ii[order].astype(np.int64))
+        jjs.append(jj[order].astype(np.int64))
+    if not prims:
+        z = np.zeros(0, np.int64)
+        return Fragments(z, z.copy(), z.copy())
+    return Fragments(np.concatenate(prims), np.concatenate(iis), np.concatenate(jjs))
+
+
+class _CairoLines:
+    """pycairo strokes in the line protocol, for the exact scorer: each segment
+    stroked alone (as in :func:`_cairo_lines_run`) into an A8 surface of its box."""
+
+    def rasterize(self, segments):
+        import cairo
+
+        a = segments.as_array()
+
+        def coverage(k, box):
+            i0, j0, w, h = box
+            surface = cairo.ImageSurface(cairo.FORMAT_A8, w, h)
+            ctx = cairo.Context(surface)
+            ctx.translate(-i0, -j0)
+            _stroke_segments(ctx, [a[k].tolist()])
+            return _cairo_mask(surface)
+        return _fragments_of(segments, coverage)
+
+
+class _GLLines:
+    """llvmpipe GL_LINES in the line protocol, for the exact scorer: each segment drawn alone."""
+
+    def rasterize(self, segments):
+        from ..stages.line import Fragments, Segments
+        from . import peers_gl
+
+        a = segments.as_array()
+        shift = max(0, 2 - int(a.min(initial=0)))        # every box inside the framebuffer
+        moved = Segments.from_array(a + shift)
+        c = int(max(16, a.max(initial=0) + shift + 3))
+        c = 1 << (c - 1).bit_length()                   # a power of two: an exact NDC mapping
+        if c > 16384:
+            raise InputError("segments", f"coordinates up to {c} exceed the llvmpipe scorer's 16384 canvas")
+        draw = peers_gl.prepare_lines({"segments": moved, "canvas": c}, np.full((segments.n, 3), 255, np.uint8))
+        f = _fragments_of(moved, lambda k, box: draw.coverage(k, box))
+        return Fragments(f.prim, f.i - shift, f.j - shift)
+
+
+def _gl_reason() -> str:
+    from . import peers_gl
+
+    return peers_gl.unavailable_reason()
+
+
+def _gl_lines_prepare(inputs):
+    from . import peers_gl
+
+    return peers_gl.prepare_lines(inputs, _colours(inputs["segments"].n, inputs["seed"]))
+
+
+def _gl_run(prep):
+    return prep()
+
+
 class LineAdapter(Adapter):
     """``line``: ``rasterize(segments) -> Fragments`` on random segments in a 1024 canvas."""
 
@@ -218,7 +379,17 @@ class LineAdapter(Adapter):
     peers = {"cv2.polylines": Peer("cv2.polylines", "cv2", ("random_segments",), _cv2_lines_prepare,
                                    _cv2_polylines(False), lambda out, inputs: out,
                                    description="all segments in one cv2.polylines call (LINE_8, one colour); "
-                                               "draws into a frame buffer")}
+                                               "draws into a frame buffer"),
+             "pycairo.stroke": Peer("pycairo.stroke", "cairo", ("random_segments",), _cairo_lines_prepare,
+                                    _cairo_lines_run, lambda out, inputs: _cairo_rgb(out), impl=_CairoLines,
+                                    description="one cairo path of all segments through the pixel centres, "
+                                                "stroked once (width 1, antialias none, one colour) into an "
+                                                "RGB24 ImageSurface"),
+             "llvmpipe.lines": Peer("llvmpipe.lines", "moderngl", ("random_segments",), _gl_lines_prepare,
+                                    _gl_run, lambda out, inputs: out, impl=_GLLines, reason=_gl_reason,
+                                    description="Mesa llvmpipe (moderngl, EGL surfaceless, one thread): one "
+                                                "GL_LINES draw of all segments (width 1, flat colour per "
+                                                "segment), finish and read-back timed")}
 
     def _stage(self):
         from ..stages import line
@@ -413,6 +584,197 @@ def _cv2_fillpoly(prep):
     return fb
 
 
+def _fill_path(ctx, contours, rule: int) -> None:
+    """One cairo path of a polygon's contours, filled with its rule (antialias none)."""
+    import cairo
+
+    from ..stages.polyfill import EVEN_ODD
+
+    ctx.set_fill_rule(cairo.FILL_RULE_EVEN_ODD if rule == EVEN_ODD else cairo.FILL_RULE_WINDING)
+    for pts in contours:
+        if len(pts) < 3:
+            continue
+        ctx.move_to(*pts[0])
+        for x, y in pts[1:]:
+            ctx.line_to(x, y)
+        ctx.close_path()
+    ctx.fill()
+
+
+def _cairo_contours(polys) -> list[list[list[list[float]]]]:
+    """Per polygon, its contours' snapped vertices as lists (cairo's own input)."""
+    v = polys.snapped() / 256.0
+    cs, ps = polys.contour_start, polys.polygon_start
+    return [[v[cs[c]:cs[c + 1]].tolist() for c in range(ps[p], ps[p + 1])] for p in range(polys.n_polygons)]
+
+
+def _cairo_fill_prepare(inputs):
+    polys = inputs["polygons"]
+    return (_cairo_contours(polys), polys.rule.tolist(),
+            (_colours(polys.n_polygons, inputs["seed"]) / 255.0).tolist(), inputs["width"], inputs["height"])
+
+
+def _cairo_fill_run(prep):
+    """One cairo fill per polygon (its rule, its colour, antialias none) into an RGB24 surface."""
+    import cairo
+
+    contours, rules, cols, w, h = prep
+    surface = cairo.ImageSurface(cairo.FORMAT_RGB24, w, h)
+    ctx = cairo.Context(surface)
+    ctx.set_antialias(cairo.ANTIALIAS_NONE)
+    for cont, rule, (r, g, b) in zip(contours, rules, cols):
+        ctx.set_source_rgb(r, g, b)
+        _fill_path(ctx, cont, rule)
+    surface.flush()
+    return surface
+
+
+def _polygon_box(pts, width: int, height: int):
+    """(i0, j0, w, h): canvas pixels whose centres may lie in a polygon of vertices ``pts``, or None."""
+    a = np.asarray([q for c in pts for q in c], np.float64).reshape(-1, 2)
+    if a.shape[0] == 0:
+        return None
+    lo = np.maximum(np.floor(a.min(axis=0)) - 1, 0)
+    hi = np.minimum(np.ceil(a.max(axis=0)) + 1, (width, height))
+    if (hi <= lo).any():
+        return None
+    return int(lo[0]), int(lo[1]), int(hi[0] - lo[0]), int(hi[1] - lo[1])
+
+
+def exact_triangle_mask(fixed: np.ndarray, box) -> np.ndarray:
+    """The contract's coverage of one triangle over ``box`` = (i0, j0, w, h), in integers.
+
+    ``fixed`` holds the snapped vertices (int64 (3, 2), 1/256 pixel).  The
+    crossing test of :mod:`workbench.stages.polyfill` on the centres
+    (256 i + 128, 256 j + 128): edge (x0, y0) -> (x1, y1) is crossed iff
+    min(y0, y1) <= yc < max(y0, y1) and sign(y1 - y0) ((x0 - xc)(y1 - y0)
+    + (yc - y0)(x1 - x0)) > 0; inside iff the count is odd (for a triangle
+    the same as nonzero).  A zero-area triangle covers nothing.
+    """
+    i0, j0, w, h = box
+    xc = (256 * np.arange(i0, i0 + w, dtype=np.int64) + 128)[None, :]
+    yc = (256 * np.arange(j0, j0 + h, dtype=np.int64) + 128)[:, None]
+    count = np.zeros((h, w), np.int64)
+    for e in range(3):
+        x0, y0 = (int(q) for q in fixed[e])
+        x1, y1 = (int(q) for q in fixed[(e + 1) % 3])
+        if y0 == y1:
+            continue
+        rows = (min(y0, y1) <= yc) & (yc < max(y0, y1))
+        s = 1 if y1 > y0 else -1
+        count += rows & (s * ((x0 - xc) * (y1 - y0) + (yc - y0) * (x1 - x0)) > 0)
+    return (count % 2) == 1
+
+
+#: Triangles of a block compared pixel by pixel with the exact rule by :func:`edge_rule_census`.
+CENSUS_LIMIT = 10_000
+
+
+def _all_triangles(polys) -> bool:
+    return bool(polys.n_polygons == 0 or ((np.diff(polys.polygon_start) == 1).all()
+                                          and (np.diff(polys.contour_start) == 3).all()))
+
+
+def edge_rule_census(inputs, coverage, limit: int = CENSUS_LIMIT) -> dict:
+    """A peer's coverage of each triangle drawn alone against the exact half-open rule.
+
+    ``coverage(k, fixed, box)`` is the peer's boolean mask of triangle k
+    (snapped vertices ``fixed``) drawn by itself over ``box``, so overlaps
+    hide nothing.  Counts, over the first ``limit`` triangles of
+    ``inputs["polygons"]``: ``pixels_differing_from_exact`` (= the pixels
+    only the peer covers, ``pixels_peer_only``, plus those only the rule
+    covers, ``pixels_exact_only``), ``triangles_differing`` and
+    ``pixels_covered_exact_census``.  Not triangles, or an empty batch:
+    an empty dict / zeros.
+    """
+    polys = inputs["polygons"]
+    if not _all_triangles(polys):
+        return {}
+    w, h = inputs["width"], inputs["height"]
+    n = min(int(limit), polys.n_polygons)
+    out = {"census_triangles": n, "pixels_covered_exact_census": 0, "pixels_differing_from_exact": 0,
+           "pixels_peer_only": 0, "pixels_exact_only": 0, "triangles_differing": 0}
+    fixed = polys.snapped()[:3 * n].reshape(n, 3, 2)
+    for k in range(n):
+        box = _polygon_box([fixed[k] / 256.0], w, h)
+        if box is None:
+            continue
+        got, ex = coverage(k, fixed[k], box), exact_triangle_mask(fixed[k], box)
+        extra, missing = int((got & ~ex).sum()), int((ex & ~got).sum())
+        out["pixels_covered_exact_census"] += int(ex.sum())
+        out["pixels_peer_only"] += extra
+        out["pixels_exact_only"] += missing
+        out["triangles_differing"] += int(extra + missing > 0)
+    out["pixels_differing_from_exact"] = out["pixels_peer_only"] + out["pixels_exact_only"]
+    return out
+
+
+class _MaskFill:
+    """A polygon-at-a-time peer renderer in the polyfill protocol, for the exact scorer."""
+
+    def _coverage(self, polygons, width, height):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def fill(self, polygons, width, height):
+        from ..stages.polyfill import Spans
+
+        cover = self._coverage(polygons, width, height)
+        contours = _cairo_contours(polygons)
+        masks = []
+        for p in range(polygons.n_polygons):
+            m = np.zeros((height, width), bool)
+            box = _polygon_box(contours[p], width, height)
+            if box is not None:
+                i0, j0, w, h = box
+                m[j0:j0 + h, i0:i0 + w] = cover(p, contours[p], box)
+            masks.append(m)
+        return Spans.from_masks(masks)
+
+    def extra_error(self, inputs) -> dict:
+        """:func:`edge_rule_census` of the block's triangles (empty for other polygons)."""
+        polys = inputs["polygons"]
+        if not _all_triangles(polys):
+            return {}
+        cover = self._coverage(polys, inputs["width"], inputs["height"])
+        return edge_rule_census(inputs, lambda k, fixed, box: cover(k, [(fixed / 256.0).tolist()], box))
+
+
+class _CairoFill(_MaskFill):
+    """pycairo fills (antialias none, the polygon's rule), each polygon alone in an A8 surface."""
+
+    def _coverage(self, polygons, width, height):
+        import cairo
+
+        rules = polygons.rule.tolist()
+
+        def cover(p, contours, box):
+            i0, j0, w, h = box
+            surface = cairo.ImageSurface(cairo.FORMAT_A8, w, h)
+            ctx = cairo.Context(surface)
+            ctx.set_antialias(cairo.ANTIALIAS_NONE)
+            ctx.translate(-i0, -j0)
+            _fill_path(ctx, contours, rules[p])
+            return _cairo_mask(surface)
+        return cover
+
+
+class _GLFill(_MaskFill):
+    """llvmpipe GL_TRIANGLES, each triangle alone (triangle batches only)."""
+
+    def _coverage(self, polygons, width, height):
+        from . import peers_gl
+
+        draw = peers_gl.prepare_triangles({"polygons": polygons, "width": width, "height": height},
+                                          np.full((polygons.n_polygons, 3), 255, np.uint8))
+        return lambda p, contours, box: draw.coverage(p, box)
+
+
+def _gl_fill_prepare(inputs):
+    from . import peers_gl
+
+    return peers_gl.prepare_triangles(inputs, _colours(inputs["polygons"].n_polygons, inputs["seed"]))
+
+
 class PolyfillAdapter(Adapter):
     """``polyfill``: ``fill(polygons, 1024, 1024) -> Spans`` on triangles or stars."""
 
@@ -427,7 +789,18 @@ class PolyfillAdapter(Adapter):
     peers = {"cv2.fillPoly": Peer("cv2.fillPoly", "cv2", ("random_triangles",), _cv2_fill_prepare,
                                   _cv2_fillpoly, lambda out, inputs: out,
                                   description="cv2.fillPoly per polygon (shift 8, LINE_8) in a Python loop; "
-                                              "odd-even only, so triangles only")}
+                                              "odd-even only, so triangles only"),
+             "pycairo.fill": Peer("pycairo.fill", "cairo", ("random_triangles", "random_stars"),
+                                  _cairo_fill_prepare, _cairo_fill_run, lambda out, inputs: _cairo_rgb(out),
+                                  impl=_CairoFill,
+                                  description="one cairo fill per polygon (its even-odd / winding rule, its "
+                                              "colour, antialias none) into an RGB24 ImageSurface"),
+             "llvmpipe.triangles": Peer("llvmpipe.triangles", "moderngl", ("random_triangles",),
+                                        _gl_fill_prepare, _gl_run, lambda out, inputs: out, impl=_GLFill,
+                                        reason=_gl_reason,
+                                        description="Mesa llvmpipe (moderngl, EGL surfaceless, one thread): "
+                                                    "one GL_TRIANGLES draw of the batch (flat colour per "
+                                                    "triangle), finish and read-back timed")}
 
     def run(self, impl, inputs):
         from ..stages import polyfill
@@ -445,6 +818,9 @@ class PolyfillAdapter(Adapter):
         polys = inputs["polygons"]
         sub = first_polygons(polys, limit)
         err = _exact(self.stage, variant, sub, inputs["width"], inputs["height"])
+        extra = None if _is_variant(variant) else getattr(variant, "extra_error", None)
+        if extra is not None:  # a peer's census over more of the block (edge_rule_census)
+            err.update(extra(inputs))
         return err, "all" if sub.n_polygons == polys.n_polygons else \
             f"first {sub.n_polygons} of {polys.n_polygons} polygons"
 

@@ -289,7 +289,8 @@ def _versions() -> dict:
 
     dists = {"numpy": ["numpy"], "numba": ["numba"], "opencv": ["opencv-python-headless", "opencv-python"],
              "shapely": ["shapely"], "cairo": ["pycairo"], "skimage": ["scikit-image"],
-             "dask": ["dask"], "distributed": ["distributed"], "pluggy": ["pluggy"]}
+             "dask": ["dask"], "distributed": ["distributed"], "pluggy": ["pluggy"],
+             "moderngl": ["moderngl"]}
     out = {"workbench": workbench.__version__}
     for key, names in dists.items():
         out[key] = None

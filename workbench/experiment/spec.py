@@ -250,6 +250,9 @@ def parse_experiment(data: dict, registry) -> dict:
             raise ExperimentError(f"{where}.peers", f"must be \"all\" or a list of peer names, got {peers_spec!r}")
         study = {"stage": stage, "variants": ids, "workloads": workloads, "peers": peers,
                  "error_limit": _int(st, "error_limit", where, ERROR_LIMIT[stage], 0)}
+        # Peers that cannot run here (module or EGL missing) are listed with the reason.
+        missing = {u["id"]: u for w in workloads for u in ad.unavailable_peers(w["name"]) if u["id"] in peers}
+        unavailable = unavailable + list(missing.values())
         if unavailable:
             study["unavailable"] = unavailable
         exp["studies"].append(study)

@@ -60,9 +60,28 @@ KNOWN_DIFFERENCES: tuple[PeerDifference, ...] = (
     PeerDifference("constrained_delaunay_triangles", ("triangulate",),
                    "computes a constrained Delaunay triangulation (GEOS): a different algorithm, so other "
                    "triangles for the same polygon (the same area)."),
-    PeerDifference("pycairo", ("line", "polyfill"),
-                   "fills and strokes paths with cairo's own sampling rules (antialiasing off), so edge "
-                   "pixels need not match the contract's pixel-centre rules."),
+    PeerDifference("pycairo", ("polyfill",),
+                   "fills with antialiasing off by cairo's own coverage sampling: pixel centres, but edges "
+                   "rounded in its 24.8 fixed point with its own tie rule, so edge pixels differ from the "
+                   "half-open rule on the same snapped vertices (measured on 10,000 random triangles each "
+                   "drawn alone: 3,475 of 3,098,021 pixels, 0.11 %, half added and half missed, in 29 % of "
+                   "the triangles; 0.22 % on {20/7} stars, nonzero rule)."),
+    PeerDifference("pycairo", ("line",),
+                   "strokes one path of all segments (one colour) as 1-pixel-wide butt-capped rectangles "
+                   "between the pixel centres, sampled with antialiasing off: not one pixel per major step "
+                   "(on 2,000 segments of mean length 100, 40,399 of 182,469 pixels differ from the ideal "
+                   "line, deviations up to 0.71 px, and no segment draws both endpoint pixels)."),
+    PeerDifference("llvmpipe", ("polyfill",),
+                   "Mesa's software OpenGL rasterizes triangles at pixel centres with GL's top-left rule "
+                   "(in memory order, y down) on 8-bit subpixel vertices, which in GL's y-up window "
+                   "coordinates is the contract's bottom-left half-open rule: measured 0 of 3,098,021 "
+                   "pixels differ on 10,000 random triangles (0 also with vertices on pixel centres or "
+                   "integers); it draws triangles only (no even-odd or nonzero polygons), and its time "
+                   "includes glFinish and reading the frame buffer back."),
+    PeerDifference("llvmpipe", ("line",),
+                   "draws GL_LINES by the diamond-exit rule: the last pixel of every segment is left out, "
+                   "so p0 -> p1 and p1 -> p0 differ (on 2,000 segments of mean length 100, 2,503 of "
+                   "182,469 pixels differ from the ideal line, 2,000 of them the missing end pixels)."),
 )
 
 
