@@ -184,24 +184,64 @@ def rasterize(impl, segments, per_step: int = 1) -> Fragments:
     return impl.rasterize(segs)
 
 
+def last_writes(flat: np.ndarray) -> np.ndarray:
+    """Indices of the last occurrence of each distinct value of ``flat``.
+
+    Painting the selected writes only gives the same picture as painting
+    every write in order (later writes win), without relying on how numpy
+    orders repeated indices in fancy assignment.  O(K log K).
+    """
+    if flat.shape[0] < 2:
+        return np.arange(flat.shape[0])
+    _, first_in_reversed = np.unique(flat[::-1], return_index=True)
+    return flat.shape[0] - 1 - first_in_reversed
+
+
+def occurrence_rank(flat: np.ndarray) -> np.ndarray:
+    """For each element, how many earlier elements of ``flat`` share its value.
+
+    Order-dependent writes (blending) are applied rank by rank: within one
+    rank every pixel appears at most once, so each rank is one vectorised
+    step, and the number of steps is the largest overdraw of a pixel.
+    """
+    n = flat.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    order = np.argsort(flat, kind="stable")
+    sorted_flat = flat[order]
+    starts = np.r_[True, sorted_flat[1:] != sorted_flat[:-1]]
+    position = np.arange(n)
+    group_start = np.maximum.accumulate(np.where(starts, position, 0))
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = position - group_start
+    return rank
+
+
 def scatter(fragments: Fragments, framebuffer: np.ndarray, colours: np.ndarray) -> None:
     """Write fragment colours into a frame buffer, later fragments winning;
     fragments outside the buffer are skipped.  With coverage, blends
-    ``c*colour + (1-c)*dst`` (in float, rounded back for integer buffers)."""
+    ``c*colour + (1-c)*dst`` (in float, rounded back for integer buffers),
+    in fragment order where fragments overlap.  Vectorised: O(K log K)."""
     h, w = framebuffer.shape[:2]
     m = (fragments.i >= 0) & (fragments.i < w) & (fragments.j >= 0) & (fragments.j < h)
     i, j, p = fragments.i[m], fragments.j[m], fragments.prim[m]
+    flat = j * w + i
     if fragments.coverage is None:
-        # numpy fancy assignment keeps the last write for repeated indices.
-        framebuffer[j, i] = colours[p]
+        keep = last_writes(flat)
+        framebuffer[j[keep], i[keep]] = colours[p[keep]]
         return
     cov = fragments.coverage[m]
-    for k in range(i.shape[0]):  # blending is order dependent; overlaps are rare
-        dst = framebuffer[j[k], i[k]].astype(np.float64)
-        val = cov[k] * colours[p[k]].astype(np.float64) + (1.0 - cov[k]) * dst
+    rank = occurrence_rank(flat)
+    for r in range(int(rank.max()) + 1 if rank.size else 0):  # one pass per overdraw depth
+        sel = rank == r
+        js, is_, c = j[sel], i[sel], cov[sel]
+        if framebuffer.ndim == 3:
+            c = c[:, None]
+        dst = framebuffer[js, is_].astype(np.float64)
+        val = c * colours[p[sel]].astype(np.float64) + (1.0 - c) * dst
         if framebuffer.dtype.kind in "iu":
             val = np.rint(val)
-        framebuffer[j[k], i[k]] = val
+        framebuffer[js, is_] = val
 
 
 def draw(impl, segments, framebuffer, colours, per_step: int = 1) -> None:

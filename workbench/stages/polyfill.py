@@ -220,12 +220,24 @@ class Spans:
         return self
 
     def mask(self, width: int, height: int, prim: int | None = None) -> np.ndarray:
-        """Boolean (H, W) coverage of one polygon (or of all, when prim is None)."""
-        out = np.zeros((height, width), dtype=bool)
+        """Boolean (H, W) coverage of one polygon (or of all, when prim is None).
+
+        A difference array: +1 at each span's start, -1 at its end, summed
+        along the rows; O(H W + K), no loop over spans."""
         sel = slice(None) if prim is None else (self.prim == prim)
-        for j, a, b in zip(self.j[sel].tolist(), self.i0[sel].tolist(), self.i1[sel].tolist()):
-            out[j, a:b] = True
-        return out
+        diff = np.zeros((height, width + 1), dtype=np.int64)
+        np.add.at(diff, (self.j[sel], self.i0[sel]), 1)
+        np.add.at(diff, (self.j[sel], self.i1[sel]), -1)
+        return np.cumsum(diff, axis=1)[:, :width] > 0
+
+    def pixels(self, start: int = 0, stop: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(prim, j, i) of every covered pixel of spans start:stop, in span order."""
+        sl = slice(start, stop)
+        prim, j, i0, i1 = self.prim[sl], self.j[sl], self.i0[sl], self.i1[sl]
+        lengths = i1 - i0
+        first = np.cumsum(lengths) - lengths
+        offset = np.arange(int(lengths.sum()), dtype=np.int64) - np.repeat(first, lengths)
+        return np.repeat(prim, lengths), np.repeat(j, lengths), np.repeat(i0, lengths) + offset
 
     @classmethod
     def from_masks(cls, masks) -> "Spans":
@@ -255,10 +267,31 @@ def fill(impl, polygons: Polygons, width, height) -> Spans:
     return impl.fill(polygons.checked(), w, h)
 
 
+#: Pixels expanded at once by :func:`paint_spans` (bounds its memory to ~0.5 GB).
+PAINT_CHUNK = 1 << 24
+
+
 def paint_spans(spans: Spans, framebuffer: np.ndarray, colours: np.ndarray) -> None:
-    """Paint spans in order (later polygons on top)."""
-    for p, j, a, b in zip(spans.prim.tolist(), spans.j.tolist(), spans.i0.tolist(), spans.i1.tolist()):
-        framebuffer[j, a:b] = colours[p]
+    """Paint spans in order (later polygons on top), vectorised.
+
+    Spans are expanded to pixels in chunks of about PAINT_CHUNK pixels taken
+    in span order; within a chunk only each pixel's last write is made, so
+    the picture equals painting every span in turn.
+    """
+    from .line import last_writes
+
+    if not spans.n:
+        return
+    w = framebuffer.shape[1]
+    ends = np.cumsum(spans.i1 - spans.i0)
+    start = 0
+    while start < spans.n:
+        base = int(ends[start - 1]) if start else 0
+        stop = max(start + 1, int(np.searchsorted(ends, base + PAINT_CHUNK, side="right")))
+        prim, j, i = spans.pixels(start, stop)
+        keep = last_writes(j * w + i)
+        framebuffer[j[keep], i[keep]] = colours[prim[keep]]
+        start = stop
 
 
 def draw(impl, polygons: Polygons, framebuffer, colours) -> None:
