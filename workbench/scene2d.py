@@ -67,8 +67,8 @@ class Item:
     kind: str  # "polygon", "lines" or "fill" after generators are expanded
     colour: tuple[int, int, int]
     key: str
-    contours: list[np.ndarray] = field(default_factory=list)  # polygon (possibly many, see polygons)
     polygons: list[list[np.ndarray]] = field(default_factory=list)
+    triangles: np.ndarray | None = None  # a (T, 3, 2) batch (generators), instead of polygons
     rule: str = "even-odd"
     p0: np.ndarray | None = None
     p1: np.ndarray | None = None
@@ -213,7 +213,7 @@ def _gasket(raw, key, w, h) -> Item:
         raise SceneError(key + ".vertices", f"needs exactly 3 vertices, got {len(verts)}")
     depth = _int(raw, key + ".depth", 0, 10, required=True)
     return Item("polygon", _colour(raw.get("colour", [255, 255, 255]), key + ".colour"), key,
-                polygons=[[t] for t in sierpinski_triangles(verts, depth)])
+                triangles=sierpinski_triangles(verts, depth))
 
 
 def _star(raw, key, w, h) -> Item:
@@ -249,17 +249,17 @@ _PARSERS = {"polygon": _polygon, "lines": _lines, "fill": _fill, "gasket": _gask
 
 # -- generators ---------------------------------------------------------------
 
-def sierpinski_triangles(vertices, depth: int) -> list[np.ndarray]:
+def sierpinski_triangles(vertices, depth: int) -> np.ndarray:
     """The 3**depth corner triangles of the Sierpinski gasket by recursive
     subdivision (textbook 2.10: divide each triangle at its edge midpoints and
-    keep the three corner triangles).  Iterative, not recursive."""
-    tris = [np.asarray(vertices, dtype=np.float64)]
+    keep the three corner triangles), as a (3**depth, 3, 2) array.  Each level
+    subdivides the whole batch at once; nothing recurses."""
+    tris = np.asarray(vertices, dtype=np.float64).reshape(1, 3, 2)
     for _ in range(depth):
-        nxt = []
-        for a, b, c in tris:
-            ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
-            nxt += [np.array([a, ab, ca]), np.array([ab, b, bc]), np.array([ca, bc, c])]
-        tris = nxt
+        a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        tris = np.stack([np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1), np.stack([ca, bc, c], 1)],
+                        axis=1).reshape(-1, 3, 2)
     return tris
 
 
@@ -271,21 +271,18 @@ def maze_walls(ox: float, oy: float, nx: int, ny: int, pitch: int, seed: int) ->
     from .workloads import _maze_cells
 
     east, north = _maze_cells(nx, ny, seed)
-    segs = []
-    x0, y0 = ox + 0.5, oy + 0.5
-    for cy in range(ny):
-        for cx in range(nx):
-            x, y = x0 + cx * pitch, y0 + cy * pitch
-            if cx == nx - 1 or not east[cy, cx]:  # east wall
-                if not (cx == nx - 1 and cy == ny - 1):
-                    segs.append((x + pitch, y, x + pitch, y + pitch))
-            if cy == ny - 1 or not north[cy, cx]:  # north wall
-                segs.append((x, y + pitch, x + pitch, y + pitch))
-            if cx == 0 and cy != 0:  # west border (entrance at cell (0, 0))
-                segs.append((x, y, x, y + pitch))
-            if cy == 0:
-                segs.append((x, y, x + pitch, y))
-    a = np.array(segs, dtype=np.float64).reshape(-1, 4)
+    cy, cx = np.mgrid[0:ny, 0:nx]
+    x = ox + 0.5 + cx * pitch
+    y = oy + 0.5 + cy * pitch
+    last = (cx == nx - 1) & (cy == ny - 1)               # the exit stays open
+    walls = [  # (which cells, x0, y0, x1, y1) for the walls of every cell at once
+        (((cx == nx - 1) | ~east) & ~last, x + pitch, y, x + pitch, y + pitch),    # east
+        ((cy == ny - 1) | ~north, x, y + pitch, x + pitch, y + pitch),             # north
+        ((cx == 0) & (cy != 0), x, y, x, y + pitch),                               # west border
+        (cy == 0, x, y, x + pitch, y),                                             # south border
+    ]
+    segs = np.concatenate([np.stack([x0[m], y0[m], x1[m], y1[m]], axis=1) for m, x0, y0, x1, y1 in walls])
+    a = segs.astype(np.float64).reshape(-1, 4)
     return a[:, :2], a[:, 2:]
 
 
@@ -421,7 +418,9 @@ def render_scene(scene: Scene2D, chain: dict) -> np.ndarray:
     for item in scene.items:
         colour = np.array(item.colour, dtype=np.uint8)
         if item.kind == "polygon":
-            polys = Polygons.from_contours(item.polygons, item.rule, argument=item.key)
+            polys = (Polygons.from_triangles(item.triangles, item.rule, argument=item.key)
+                     if item.triangles is not None
+                     else Polygons.from_contours(item.polygons, item.rule, argument=item.key))
             poly_stage.draw(chain["polyfill"].implementation(), polys, fb, colour)
         elif item.kind == "lines":
             res = clip_stage.clip_window(chain["clip"].implementation(), item.p0, item.p1, scene.window)

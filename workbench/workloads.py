@@ -81,10 +81,15 @@ def random_stars(n: int, points: int = 20, size: int = 1024, radius: float = 48.
     step = 7 if points == 20 else max(2, points // 2 - 1)
     while np.gcd(points, step) != 1:
         step -= 1
-    verts = [star_polygon(cx, cy, r, points, step, ph) for cx, cy, r, ph in zip(
-        rng.uniform(radius, size - radius, n), rng.uniform(radius, size - radius, n),
-        rng.uniform(radius / 2, radius, n), rng.uniform(0, 2 * np.pi, n))]
-    v = np.concatenate(verts) if verts else np.zeros((0, 2))
+    cx = rng.uniform(radius, size - radius, n)
+    cy = rng.uniform(radius, size - radius, n)
+    r = rng.uniform(radius / 2, radius, n)
+    ph = rng.uniform(0, 2 * np.pi, n)
+    # star_polygon for every star at once: (n, points) angles, same arithmetic
+    k = (np.arange(points) * step) % points
+    ang = ph[:, None] + 2 * np.pi * k / points + np.pi / 2
+    v = np.stack([cx[:, None] + r[:, None] * np.cos(ang), cy[:, None] + r[:, None] * np.sin(ang)],
+                 axis=-1).reshape(-1, 2)
     return Polygons.from_arrays(v, np.arange(0, points * n + 1, points), np.arange(n + 1), rule)
 
 
@@ -142,16 +147,13 @@ def maze(size: int = 2048, corridor: int = 3, seed: int = 0) -> np.ndarray:
     cw = ch = (size - 1) // pitch
     east, north = _maze_cells(cw, ch, seed)
     img = np.full((size, size), 255, dtype=np.uint8)
-    for cy in range(ch):
-        y = 1 + cy * pitch
-        row = img[y:y + corridor]
-        for cx in range(cw):
-            x = 1 + cx * pitch
-            row[:, x:x + corridor] = 0
-    ey, ex = np.nonzero(east)
-    for cy, cx in zip(ey.tolist(), ex.tolist()):
-        img[1 + cy * pitch:1 + cy * pitch + corridor, 1 + cx * pitch + corridor] = 0
-    ny, nx = np.nonzero(north)
-    for cy, cx in zip(ny.tolist(), nx.tolist()):
-        img[1 + cy * pitch + corridor, 1 + cx * pitch:1 + cx * pitch + corridor] = 0
+    # cell interiors: pixels 1 + c * pitch + [0, corridor) along each axis
+    t = np.arange(size) - 1
+    inside = (t >= 0) & (t % pitch < corridor) & (t // pitch < cw)
+    img[np.ix_(inside, inside)] = 0
+    run = np.arange(corridor)
+    ey, ex = np.nonzero(east)   # open east walls: one column of `corridor` pixels
+    img[(1 + ey * pitch)[:, None] + run, (1 + ex * pitch + corridor)[:, None]] = 0
+    ny, nx = np.nonzero(north)  # open north walls: one row of `corridor` pixels
+    img[(1 + ny * pitch + corridor)[:, None], (1 + nx * pitch)[:, None] + run] = 0
     return img
