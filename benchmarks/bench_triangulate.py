@@ -13,9 +13,9 @@ built as shapely geometries in untimed setup.
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
+from workbench import workloads
 from workbench.stages.polyfill import Polygons
 from workbench.stages.triangulate import triangulate
 
@@ -26,17 +26,9 @@ VERTICES = 50
 ROUNDS = {"small": 50, "full": 10}
 
 
-def star_shaped_polygons(n: int, vertices: int = VERTICES, size: float = 1024.0, radius: float = 40.0,
-                         seed: int = 0) -> Polygons:
-    """``n`` simple star-shaped polygons of ``vertices`` vertices each."""
-    rng = np.random.default_rng(seed)
-    k = np.arange(vertices)
-    ang = (k[None, :] + rng.uniform(0.0, 0.8, (n, vertices))) * (2 * np.pi / vertices) \
-        + rng.uniform(0, 2 * np.pi, (n, 1))
-    r = rng.uniform(0.3 * radius, radius, (n, vertices))
-    c = rng.uniform(radius, size - radius, (n, 1, 2))
-    v = c + np.stack([r * np.cos(ang), r * np.sin(ang)], axis=2)
-    return Polygons.from_arrays(v.reshape(-1, 2), np.arange(0, vertices * n + 1, vertices), np.arange(n + 1))
+def star_shaped_polygons(n: int, seed: int = 0) -> Polygons:
+    """The shared workload :func:`workbench.workloads.star_shaped_polygons`, ``VERTICES`` each."""
+    return workloads.star_shaped_polygons(n, VERTICES, 1024.0, 40.0, seed)
 
 
 def _group(size: str) -> str:

@@ -11,6 +11,8 @@ bad input, and the float32 DDA's first failure.
 from __future__ import annotations
 
 import numpy as np
+
+from workbench.testing.properties import LINE_COORD, LINE_DELTA, short_segments  # noqa: E402
 import pytest
 from hypothesis import given, strategies as st
 
@@ -48,18 +50,9 @@ def _pairs():
     return out
 
 
-coord = st.integers(-1000, 1000)
-delta = st.integers(-80, 80)
-
-
-@st.composite
-def short_segments(draw, max_n=12):
-    n = draw(st.integers(0, max_n))
-    rows = []
-    for _ in range(n):
-        i0, j0 = draw(coord), draw(coord)
-        rows.append([i0, j0, i0 + draw(delta), j0 + draw(delta)])
-    return np.array(rows, dtype=np.int64).reshape(-1, 4)
+# ``short_segments`` is the public strategy of workbench.testing.properties.
+coord = LINE_COORD
+delta = LINE_DELTA
 
 
 @st.composite

@@ -18,6 +18,9 @@ import math
 import sys
 
 import numpy as np
+
+from workbench.testing.properties import (  # noqa: E402
+    POLY_H, POLY_W, coordinate, fill_rule, make_polygons, polygon_batch)
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
@@ -50,7 +53,7 @@ BACKEND_PAIRS = [
         w.id == f"polyfill/{v.algorithm}@reference" for w in VARIANTS)
 ]
 
-W, H = 16, 12
+W, H = POLY_W, POLY_H
 
 
 def fill(variant, polygons, width=W, height=H) -> Spans:
@@ -79,19 +82,10 @@ def assert_exact(variant, polygons, width=W, height=H, masks=None):
 
 # -- strategies -------------------------------------------------------------
 
-def coordinate(extent):
-    return st.one_of(st.integers(-8, 4 * extent + 8).map(lambda k: k / 4),  # half and quarter pixels: ties
-                     st.floats(-3.0, extent + 3.0, allow_nan=False, allow_infinity=False))
+# The strategies are the public ones of the conformance suite (same 16 x 12 canvas).
+rule = fill_rule
+make = make_polygons
 
-
-vertex = st.tuples(coordinate(W), coordinate(H))
-contour = st.lists(vertex, min_size=0, max_size=7)
-rule = st.sampled_from(["even-odd", "nonzero"])
-polygon_batch = st.lists(st.tuples(st.lists(contour, min_size=1, max_size=3), rule), min_size=1, max_size=3)
-
-
-def make(batch) -> Polygons:
-    return Polygons.from_contours([c for c, _ in batch], [r for _, r in batch])
 
 
 @st.composite

@@ -93,6 +93,22 @@ def random_stars(n: int, points: int = 20, size: int = 1024, radius: float = 48.
     return Polygons.from_arrays(v, np.arange(0, points * n + 1, points), np.arange(n + 1), rule)
 
 
+def star_shaped_polygons(n: int, vertices: int = 50, size: float = 1024.0, radius: float = 40.0,
+                         seed: int = 0) -> Polygons:
+    """``n`` simple star-shaped polygons of ``vertices`` vertices (angles increasing
+    with jitter about a random centre, radii uniform in [0.3 R, R]: concave,
+    about half the vertices reflex), for triangulation.  ``n = 0`` gives an
+    empty batch."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(vertices)
+    ang = (k[None, :] + rng.uniform(0.0, 0.8, (n, vertices))) * (2 * np.pi / vertices) \
+        + rng.uniform(0, 2 * np.pi, (n, 1))
+    r = rng.uniform(0.3 * radius, radius, (n, vertices))
+    c = rng.uniform(radius, size - radius, (n, 1, 2))
+    v = c + np.stack([r * np.cos(ang), r * np.sin(ang)], axis=2)
+    return Polygons.from_arrays(v.reshape(-1, 2), np.arange(0, vertices * n + 1, vertices), np.arange(n + 1))
+
+
 @functools.lru_cache(maxsize=8)
 def _maze_cells(cells_w: int, cells_h: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Randomised depth-first search (iterative) over a grid of cells: a

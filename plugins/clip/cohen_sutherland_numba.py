@@ -9,7 +9,9 @@ Liang-Barsky's, so this backend equals the reference bit for bit.
 
 The batch loop runs inside one compiled, single-threaded kernel (the
 homogeneous kernel text of :mod:`workbench_plugins.clip.liang_barsky_numba`
-around this module's per-segment functions; ``prange`` was measured slower
+around this module's per-segment functions, repeated on purpose: a kernel
+that takes the per-segment function as an argument is never loaded from
+Numba's on-disk cache (measured: a cache miss in every process); ``prange`` was measured slower
 on one thread, and the benchmarks compare on one thread).  The outcode
 subdivision is inherently branchy, so on random segments it runs at about
 the speed of the plain compiled Liang-Barsky, not of its branch-free 2D kernel.

@@ -70,21 +70,11 @@ def _colours(n: int, seed: int) -> np.ndarray:
     return rng.integers(64, 256, (n, 3)).astype(np.uint8)
 
 
-def star_shaped_polygons(n: int, vertices: int = 50, size: float = CANVAS, radius: float = 40.0,
-                         seed: int = 0):
-    """``n`` simple star-shaped polygons of ``vertices`` vertices (angles increasing
-    with jitter about a random centre, radii uniform in [0.3 R, R]: concave,
-    about half the vertices reflex).  ``n = 0`` gives an empty batch."""
-    from ..stages.polyfill import Polygons
+def star_shaped_polygons(n: int, vertices: int = 50, size: float = CANVAS, radius: float = 40.0, seed: int = 0):
+    """:func:`workbench.workloads.star_shaped_polygons` on the runner's canvas."""
+    from ..workloads import star_shaped_polygons as generate
 
-    rng = np.random.default_rng(seed)
-    k = np.arange(vertices)
-    ang = (k[None, :] + rng.uniform(0.0, 0.8, (n, vertices))) * (2 * np.pi / vertices) \
-        + rng.uniform(0, 2 * np.pi, (n, 1))
-    r = rng.uniform(0.3 * radius, radius, (n, vertices))
-    c = rng.uniform(radius, size - radius, (n, 1, 2))
-    v = c + np.stack([r * np.cos(ang), r * np.sin(ang)], axis=2)
-    return Polygons.from_arrays(v.reshape(-1, 2), np.arange(0, vertices * n + 1, vertices), np.arange(n + 1))
+    return generate(n, vertices, size, radius, seed)
 
 
 def first_polygons(polys, k: int):

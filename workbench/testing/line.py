@@ -131,6 +131,21 @@ def check_exact_variants_are_ideal(variant):
                 f"{variant.id}: segment {seg} drew ({i}, {j}), not in the ideal set {ideal}"
 
 
+def assert_draw_matches_scatter(variant, stage_module, segs, frags, rng, cases) -> None:
+    """``stage_module.draw`` equals ``scatter`` of the fragments on each (shape, dtype)
+    buffer, from the same random start (shared by the line and line_aa checks)."""
+    impl = variant.implementation()
+    for shape, dtype in cases:
+        cols = rng.integers(1, 250, (segs.n,) + shape[2:]).astype(dtype)
+        fb = rng.integers(0, 250, shape).astype(dtype)
+        want = fb.copy()
+        stage_module.scatter(frags, want, cols)
+        stage_module.draw(impl, segs, fb, cols)
+        bad = np.argwhere(fb != want)
+        assert bad.size == 0, (f"{variant.id}: draw differs from scatter(rasterize) on a {shape} "
+                               f"{np.dtype(dtype)} buffer at [j, i(, c)] {bad[:5].tolist()}")
+
+
 @contract("line")
 def check_draw_matches_scatter(variant):
     """draw() equals rasterize-then-scatter, on buffers the segments partly leave."""
@@ -138,15 +153,8 @@ def check_draw_matches_scatter(variant):
     segs = stage.Segments.from_array(_mixed(seed=5, n=80, lo=-15, hi=45))
     frags = stage.rasterize(impl, segs).check(segs.n)
     rng = np.random.default_rng(1)
-    for shape, dtype in (((23, 31, 3), np.uint8), ((29, 17), np.float32), ((20, 20, 4), np.uint16)):
-        cols = rng.integers(1, 250, (segs.n,) + shape[2:]).astype(dtype)
-        fb = rng.integers(0, 250, shape).astype(dtype)
-        want = fb.copy()
-        stage.scatter(frags, want, cols)
-        stage.draw(impl, segs, fb, cols)
-        bad = np.argwhere(fb != want)
-        assert bad.size == 0, (f"{variant.id}: draw differs from scatter(rasterize) on a {shape} "
-                               f"{np.dtype(dtype)} buffer at [j, i(, c)] {bad[:5].tolist()}")
+    assert_draw_matches_scatter(variant, stage, segs, frags, rng,
+                                (((23, 31, 3), np.uint8), ((29, 17), np.float32), ((20, 20, 4), np.uint16)))
     # a non-contiguous buffer (a view)
     base = np.zeros((30, 40, 3), dtype=np.uint8)
     view = base[::2, ::-1]

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..exact.line import exact_wu, is_x_major
 from ..stages import line_aa as stage
 from . import contract
-from .line import OCTANTS, TIES, _mixed, _per_segment
+from .line import OCTANTS, TIES, _mixed, _per_segment, assert_draw_matches_scatter
 
 #: Largest coverage error a variant may have against the exact definition.
 TOLERANCE = 1e-6
@@ -98,15 +98,8 @@ def check_draw_matches_scatter(variant):
     segs = stage.Segments.from_array(_mixed(seed=19, n=60, lo=-15, hi=45))
     frags = stage.rasterize(impl, segs).check(segs.n)
     rng = np.random.default_rng(2)
-    for shape, dtype in (((23, 31, 3), np.uint8), ((29, 17), np.float64), ((20, 20, 2), np.int16)):
-        cols = rng.integers(1, 250, (segs.n,) + shape[2:]).astype(dtype)
-        fb = rng.integers(0, 250, shape).astype(dtype)
-        want = fb.copy()
-        stage.scatter(frags, want, cols)
-        stage.draw(impl, segs, fb, cols)
-        bad = np.argwhere(fb != want)
-        assert bad.size == 0, (f"{variant.id}: draw differs from scatter(rasterize) on a {shape} "
-                               f"{np.dtype(dtype)} buffer at [j, i(, c)] {bad[:5].tolist()}")
+    assert_draw_matches_scatter(variant, stage, segs, frags, rng,
+                                (((23, 31, 3), np.uint8), ((29, 17), np.float64), ((20, 20, 2), np.int16)))
     fb = np.zeros((4, 4, 3), dtype=np.uint8)
     try:
         stage.draw(impl, [[0, 0, 3, 3]], fb, np.zeros((2, 3), dtype=np.uint8))
