@@ -34,4 +34,29 @@ def workbench_stages():
         StageSpec("region_fill", "Region (seed) fill",
                   "The connected region of the seed's value, from a seed pixel (textbook 6.10).",
                   "workbench.stages.region_fill", reference="region_fill/flood@reference", default="span"),
+        StageSpec("vertex", "Vertex processing",
+                  "Object coordinates through the model-view and projection matrices to clip coordinates, "
+                  "with eye-space positions and normals (Angel & Shreiner 4.3-4.7, 5.5).",
+                  "workbench.stages.vertex", reference="vertex/matrix@reference"),
+        StageSpec("tri_clip", "Triangle clipping",
+                  "Triangles against the homogeneous clip volume, re-fanned, attributes interpolated in clip "
+                  "space (textbook 6.5; Sutherland-Hodgman 1974).",
+                  "workbench.stages.tri_clip", reference="tri_clip/sutherland_hodgman@reference",
+                  default="guard_band"),
+        StageSpec("raster", "Triangle rasterization",
+                  "Window-space triangles to covered pixel centres by the half-open rule on fixed-point "
+                  "vertices, with screen barycentrics and depth (textbook 6.9-6.11).",
+                  "workbench.stages.raster", reference="raster/edge_function@reference"),
+        StageSpec("interp", "Attribute interpolation",
+                  "Screen barycentrics to attribute weights: perspective-correct (a/w and 1/w) or affine "
+                  "(textbook 5.6, 7.5).",
+                  "workbench.stages.interp", reference="interp/perspective@reference"),
+        StageSpec("hsr", "Hidden-surface removal",
+                  "Which triangle each pixel shows: z-buffer of a given depth precision, or depth sort "
+                  "(textbook 6.11).",
+                  "workbench.stages.hsr", reference="hsr/zbuffer@reference"),
+        StageSpec("shade", "Shading",
+                  "The Phong lighting model evaluated per polygon (flat), per vertex (Gouraud) or per fragment "
+                  "(Phong), and non-photorealistic variants (textbook 5.3-5.6).",
+                  "workbench.stages.shade", reference="shade/phong@reference", default="gouraud"),
     ]

@@ -1,0 +1,8 @@
+"""Variants of the ``shade`` stage (placeholder until its variants land)."""
+
+from workbench.hookspecs import hookimpl
+
+
+@hookimpl
+def workbench_variants():
+    return []

@@ -1,0 +1,57 @@
+"""Stage ``interp``: attribute interpolation across a triangle (Angel &
+Shreiner 5.6 and 7.5.4; Heckbert & Moreton 1991 on perspective-correct
+interpolation).
+
+The rasterizer gives screen-space barycentric weights ``b`` at each pixel
+centre.  Attributes are linear in clip space, not in screen space, so the
+perspective-correct weights are ``b_k / w_k`` renormalised:
+``lambda_k = (b_k inv_w_k) / sum_j (b_j inv_w_j)``.  The affine variant
+(textbook's warning case, and what early hardware did) uses ``b`` itself;
+the two agree when all three w are equal (orthographic projection).
+
+Protocol: ``weights(b (P, 3), inv_w (P, 3)) -> (P, 3)`` and
+``interpolate(b, inv_w, attrs (P, 3, K)) -> (P, K)``.  Both are exact
+functions of their inputs; backends agree within 1e-12 relative.
+Degenerate input: P = 0 gives empty arrays; inv_w must be > 0 (clipping
+guarantees it).
+
+>>> import numpy as np
+>>> perspective_weights(np.array([[0.5, 0.5, 0.0]]), np.array([[1.0, 0.5, 1.0]])).round(4).tolist()
+[[0.6667, 0.3333, 0.0]]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+
+def perspective_weights(b: np.ndarray, inv_w: np.ndarray) -> np.ndarray:
+    """Perspective-correct weights (readable form, used by references)."""
+    q = b * inv_w
+    return q / q.sum(axis=1, keepdims=True)
+
+
+def _check(b, inv_w, attrs=None):
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    inv_w = np.ascontiguousarray(inv_w, dtype=np.float64)
+    if b.ndim != 2 or b.shape[1] != 3 or inv_w.shape != b.shape:
+        raise InputError("b", f"b and inv_w must both be (P, 3), got {b.shape} and {inv_w.shape}")
+    if b.shape[0] and not np.all(inv_w > 0):
+        raise InputError("inv_w", "must be > 0 (clip against w > 0 first)")
+    if attrs is not None:
+        attrs = np.ascontiguousarray(attrs, dtype=np.float64)
+        if attrs.ndim != 3 or attrs.shape[:2] != b.shape:
+            raise InputError("attrs", f"must be (P, 3, K) with P = {b.shape[0]}, got {attrs.shape}")
+    return b, inv_w, attrs
+
+
+def weights(impl, b, inv_w) -> np.ndarray:
+    b, inv_w, _ = _check(b, inv_w)
+    return impl.weights(b, inv_w)
+
+
+def interpolate(impl, b, inv_w, attrs) -> np.ndarray:
+    b, inv_w, attrs = _check(b, inv_w, attrs)
+    return impl.interpolate(b, inv_w, attrs)

@@ -1,0 +1,1 @@
+"""Studies: small experiments that produce a figure and a table (depth precision, ...)."""
