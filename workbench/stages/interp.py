@@ -10,7 +10,10 @@ perspective-correct weights are ``b_k / w_k`` renormalised:
 the two agree when all three w are equal (orthographic projection).
 
 Protocol: ``weights(b (P, 3), inv_w (P, 3)) -> (P, 3)`` and
-``interpolate(b, inv_w, attrs (P, 3, K)) -> (P, K)``.  Both are exact
+``interpolate(b, inv_w, attrs (P, 3, K)) -> (P, K)``; optionally the
+gather-free fast path ``interpolate_indexed(tri (P,), b (P, 3), inv_w
+(M, 3), attrs (M, 3, K)) -> (P, K)`` for pixels showing triangle ``tri[p]``
+of a batch (:func:`interpolate_indexed` falls back to gathering).  Both are exact
 functions of their inputs; backends agree within 1e-12 relative.
 Degenerate input: P = 0 gives empty arrays; inv_w must be > 0 (clipping
 guarantees it).
@@ -55,3 +58,18 @@ def weights(impl, b, inv_w) -> np.ndarray:
 def interpolate(impl, b, inv_w, attrs) -> np.ndarray:
     b, inv_w, attrs = _check(b, inv_w, attrs)
     return impl.interpolate(b, inv_w, attrs)
+
+
+def interpolate_indexed(impl, tri, b, inv_w, attrs) -> np.ndarray:
+    """Interpolate the attributes of triangle ``tri[p]`` (rows of the batch
+    arrays ``inv_w`` (M, 3) and ``attrs`` (M, 3, K)) at the pixels' screen
+    barycentrics ``b`` (P, 3).  Uses the implementation's fast path when it
+    has one; both paths must agree exactly."""
+    fast = getattr(impl, "interpolate_indexed", None)
+    tri = np.ascontiguousarray(tri, dtype=np.int64)
+    if tri.shape[0] and (tri.min() < 0 or tri.max() >= inv_w.shape[0]):
+        raise InputError("tri", f"indices must lie in [0, {inv_w.shape[0]})")
+    if fast is not None:
+        return fast(tri, np.ascontiguousarray(b, dtype=np.float64), np.ascontiguousarray(inv_w, dtype=np.float64),
+                    np.ascontiguousarray(attrs, dtype=np.float64))
+    return interpolate(impl, b, inv_w[tri], attrs[tri])

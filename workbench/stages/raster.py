@@ -75,6 +75,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..validate import as_float_array, as_int_array
+from .line import last_writes
 
 SUBPIXEL_BITS = 8
 SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
@@ -348,10 +349,7 @@ def resolve_fragments(frags: Fragments3D, width: int, height: int,
         vis = Visibility.empty(width, height)
         if frags.n:
             pix = frags.j * width + frags.i
-            # The last write wins: reverse, then take each pixel's first.
-            rev = pix[::-1]
-            _, first = np.unique(rev, return_index=True)
-            k = frags.n - 1 - first
+            k = last_writes(pix)  # the last write wins
             _scatter(vis, frags, k, pix[k], width, frags.z[k])
         return vis
     code = depth.code

@@ -1,0 +1,70 @@
+"""Numba kernels shared by the interpolation variants: one parallel pass
+over the pixels, weights and the weighted sum fused (no (P, 3) temporary)."""
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def interpolate(b, inv_w, attrs, perspective, out):
+    for p in numba.prange(b.shape[0]):
+        if perspective:
+            q0 = b[p, 0] * inv_w[p, 0]
+            q1 = b[p, 1] * inv_w[p, 1]
+            q2 = b[p, 2] * inv_w[p, 2]
+            s = q0 + q1 + q2
+            l0, l1, l2 = q0 / s, q1 / s, q2 / s
+        else:
+            l0, l1, l2 = b[p, 0], b[p, 1], b[p, 2]
+        for c in range(attrs.shape[2]):
+            out[p, c] = l0 * attrs[p, 0, c] + l1 * attrs[p, 1, c] + l2 * attrs[p, 2, c]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def weights(b, inv_w, perspective, out):
+    for p in numba.prange(b.shape[0]):
+        if perspective:
+            q0 = b[p, 0] * inv_w[p, 0]
+            q1 = b[p, 1] * inv_w[p, 1]
+            q2 = b[p, 2] * inv_w[p, 2]
+            s = q0 + q1 + q2
+            out[p, 0], out[p, 1], out[p, 2] = q0 / s, q1 / s, q2 / s
+        else:
+            out[p, 0], out[p, 1], out[p, 2] = b[p, 0], b[p, 1], b[p, 2]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def interpolate_indexed(tri, b, inv_w, attrs, perspective, out):
+    for p in numba.prange(b.shape[0]):
+        t = tri[p]
+        if perspective:
+            q0 = b[p, 0] * inv_w[t, 0]
+            q1 = b[p, 1] * inv_w[t, 1]
+            q2 = b[p, 2] * inv_w[t, 2]
+            s = q0 + q1 + q2
+            l0, l1, l2 = q0 / s, q1 / s, q2 / s
+        else:
+            l0, l1, l2 = b[p, 0], b[p, 1], b[p, 2]
+        for c in range(attrs.shape[2]):
+            out[p, c] = l0 * attrs[t, 0, c] + l1 * attrs[t, 1, c] + l2 * attrs[t, 2, c]
+
+
+def run_interpolate_indexed(tri, b, inv_w, attrs, perspective):
+    out = np.empty((b.shape[0], attrs.shape[2]))
+    if b.shape[0]:
+        interpolate_indexed(tri, b, inv_w, attrs, perspective, out)
+    return out
+
+
+def run_interpolate(b, inv_w, attrs, perspective):
+    out = np.empty((b.shape[0], attrs.shape[2]))
+    if b.shape[0]:
+        interpolate(b, inv_w, attrs, perspective, out)
+    return out
+
+
+def run_weights(b, inv_w, perspective):
+    out = np.empty_like(b)
+    if b.shape[0]:
+        weights(b, inv_w, perspective, out)
+    return out

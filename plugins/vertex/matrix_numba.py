@@ -1,0 +1,48 @@
+"""Vertex processing by 4x4 matrices on Numba: one parallel loop over the
+vertices computing eye and clip coordinates (and unit normals) in one pass
+over memory.  Same arithmetic as the reference up to summation order
+(agreement within 1e-12 relative, tested).  Complexity O(V)."""
+
+import numba
+import numpy as np
+
+from workbench.stages.shade import unit_normals
+from workbench.stages.vertex import VertexOut, normal_matrix
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _transform(pos, mv, pr, clip, eye):
+    for v in numba.prange(pos.shape[0]):
+        x, y, z = pos[v, 0], pos[v, 1], pos[v, 2]
+        e0 = mv[0, 0] * x + mv[0, 1] * y + mv[0, 2] * z + mv[0, 3]
+        e1 = mv[1, 0] * x + mv[1, 1] * y + mv[1, 2] * z + mv[1, 3]
+        e2 = mv[2, 0] * x + mv[2, 1] * y + mv[2, 2] * z + mv[2, 3]
+        eye[v, 0] = e0
+        eye[v, 1] = e1
+        eye[v, 2] = e2
+        for r in range(4):
+            clip[v, r] = pr[r, 0] * e0 + pr[r, 1] * e1 + pr[r, 2] * e2 + pr[r, 3]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _normals(nrm, nm, out):
+    for v in numba.prange(nrm.shape[0]):
+        for r in range(3):
+            out[v, r] = nm[r, 0] * nrm[v, 0] + nm[r, 1] * nrm[v, 1] + nm[r, 2] * nrm[v, 2]
+
+
+class Numba:
+    def transform(self, positions, model_view, projection, normals=None):
+        v = positions.shape[0]
+        clip = np.empty((v, 4))
+        eye = np.empty((v, 3))
+        if v:
+            _transform(np.ascontiguousarray(positions), np.ascontiguousarray(model_view),
+                       np.ascontiguousarray(projection), clip, eye)
+        nrm = None
+        if normals is not None:
+            nrm = np.empty((v, 3))
+            if v:
+                _normals(np.ascontiguousarray(normals), np.ascontiguousarray(normal_matrix(model_view)), nrm)
+            nrm = unit_normals(nrm, "normals (after the normal matrix)")
+        return VertexOut(clip, eye, nrm)

@@ -1,0 +1,9 @@
+"""The vertex contract checks (workbench.testing.vertex) on every registered variant."""
+
+from workbench.registry import get_registry
+from workbench.testing import parametrize_with_checks
+
+
+@parametrize_with_checks(get_registry().variants(stage="vertex"))
+def test_contract(variant, check):
+    check(variant)
