@@ -2,6 +2,8 @@
 
     workbench list [--stage S] [--json]       every variant and its availability
     workbench draw SCENE.toml -o out.png [--use STAGE=ALGORITHM[@BACKEND] ...] [--explain]
+    workbench render SCENE.toml -o out.png [--use STAGE=VARIANT ...] [--size WxH] [--frames N] [--explain]
+                                              render a 3D scene (GIF when N > 1)
     workbench demo [--out DIR]                draw the example scenes with every variant
     workbench compare [EXPERIMENT.toml] --out DIR [--workers N | --cluster ADDR]
                                               time and score variants side by side
@@ -183,6 +185,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="folder of example scenes (default: ./examples, the repository's)")
     pm.add_argument("--quiet", action="store_true", help="no progress bar")
     pm.set_defaults(func=cmd_demo)
+
+    from .render3d.cli import add_parser as add_render_parser
+
+    add_render_parser(sub)
 
     from .experiment.cli import add_parser as add_compare_parser
 

@@ -60,6 +60,32 @@ def save_png(framebuffer: np.ndarray, path) -> Path:
     return path
 
 
+def save_gif(frames: list[np.ndarray], path, fps: float = 10.0) -> Path:
+    """Write uint8 (H, W, 3) frame buffers as an upright animated GIF that
+    loops forever, ``fps`` frames per second (written to a temporary name
+    and renamed, like :func:`save_png`).  An empty list is an error."""
+    from PIL import Image
+
+    if not frames:
+        raise InputError("frames", "no frames to write")
+    if not (fps > 0):
+        raise InputError("fps", f"must be > 0, got {fps}")
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("output", f"{path} is a folder; give a file name such as {path / 'out.gif'}")
+    images = [Image.fromarray(to_upright(np.asarray(f, dtype=np.uint8))) for f in frames]
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=int(round(1000 / fps)), loop=0)
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise InputError("output", f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
 def load_png(path) -> np.ndarray:
     """Read a PNG into a buffer with row 0 at the bottom (the inverse of save_png)."""
     from PIL import Image

@@ -1,0 +1,498 @@
+"""The 3D pipeline: a scene through the resolved chain of stages to an image.
+
+The chain (Angel & Shreiner 2.8 and ch. 6; OpenGL 4.6 ch. 12-14), each
+step a whole batch:
+
+1. ``vertex``: object -> eye -> clip coordinates per object (and normals by
+   the normal matrix when lighting needs them).
+2. Lighting at the shade variant's frequency: per vertex (Gouraud) before
+   clipping, per source polygon (flat) at its centroid, or per fragment
+   (Phong) after hidden-surface removal.
+3. Primitive assembly: indexed triangles of every object (and of every
+   projected shadow, textbook 4.10) into one :class:`ClipTriangles` batch
+   with the attributes the plan asks for; ``source`` numbers the scene's
+   triangles.
+4. ``tri_clip`` in homogeneous clip space; perspective division and the
+   viewport transform (window z = (z_ndc + 1) / 2); culling by window-space
+   orientation.
+5. ``hsr`` (with the ``raster`` stage inside): what each pixel shows.
+   Shading only visible pixels is exact for opaque surfaces: it gives the
+   same image as shading every fragment and depth-testing afterwards.
+6. ``interp`` + ``shade`` at the visible pixels; lines and points (unlit:
+   vertex colour or the material's diffuse + emissive) drawn afterwards
+   through the ``clip`` (homogeneous) and ``line`` stages, with the depth
+   test when there is a depth buffer; silhouette edges the same way.
+7. The frame buffer: linear RGB, clamped to [0, 1] and rounded to 8 bits.
+
+Decisions (docs/conventions.md): lines and points are unlit; vertex
+colours are used unlit (lit objects use their material); shadows are drawn
+unlit in the shadow colour; a silhouette edge is drawn with a depth bias of
+``SILHOUETTE_BIAS`` in window depth so it wins over the faces it bounds.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..registry import Registry
+from ..scene3d.model import Object, Scene
+from ..stages import clip as clip_stage
+from ..stages import hsr as hsr_stage
+from ..stages import interp as interp_stage
+from ..stages import line as line_stage
+from ..stages import shade as shade_stage
+from ..stages import tri_clip as clip3_stage
+from ..stages import vertex as vertex_stage
+from ..stages.raster import WindowTriangles, quantize_depth, Visibility
+from ..stages.shade import Lights, Materials
+from ..stages.tri_clip import ClipTriangles, GuardBand
+from .plan import Plan, plan as make_plan
+
+#: Window-depth bias that lets silhouette edges win over their own faces.
+SILHOUETTE_BIAS = 1e-4
+
+
+@dataclass
+class Frame:
+    """One rendered frame.
+
+    ``colour`` float64 (H, W, 3) linear RGB, unclamped; ``image`` uint8
+    (H, W, 3), row 0 at the bottom; ``visibility`` what each pixel shows
+    (``tri`` indexes ``triangles``); ``source`` int64 (H, W) the scene
+    triangle each pixel shows (-1 background); ``timings`` seconds per step.
+    """
+
+    colour: np.ndarray
+    image: np.ndarray
+    visibility: Visibility
+    triangles: WindowTriangles
+    source: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+    stats: dict[str, int] = field(default_factory=dict)
+
+
+def to_image(colour: np.ndarray) -> np.ndarray:
+    """Linear RGB to 8 bits: clamp to [0, 1], scale by 255, round half to even."""
+    return np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def rotation_about(axis, degrees: float, centre) -> np.ndarray:
+    """T(c) R(axis, degrees) T(-c) (Rodrigues' formula), 4x4."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    t = np.radians(degrees)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    r = np.eye(4)
+    r[:3, :3] = np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * (k @ k)
+    c = np.asarray(centre, dtype=np.float64)
+    tr, ti = np.eye(4), np.eye(4)
+    tr[:3, 3], ti[:3, 3] = c, -c
+    return tr @ r @ ti
+
+
+def _unlit_colours(obj: Object) -> np.ndarray:
+    """Per-vertex unlit colours: the mesh's colours or the material's
+    diffuse + emissive."""
+    m = obj.mesh
+    if m.colours is not None and obj.material.use_vertex_colours:
+        return np.asarray(m.colours, dtype=np.float64)
+    c = np.asarray(obj.material.diffuse, dtype=np.float64) + np.asarray(obj.material.emissive, dtype=np.float64)
+    return np.broadcast_to(c, (len(m.positions), 3))
+
+
+def _vertex_normals(mesh) -> np.ndarray:
+    if mesh.normals is not None:
+        return np.asarray(mesh.normals, dtype=np.float64)
+    from ..scene3d.meshes import vertex_normals
+
+    return vertex_normals(mesh.positions, mesh.triangles)
+
+
+@dataclass
+class _Item:
+    """One object (or shadow copy) to draw this frame."""
+
+    obj: Object
+    model: np.ndarray
+    material: int
+    constant: np.ndarray | None  # shadow colour, drawn unlit
+
+
+class Renderer:
+    """Render ``scene`` through the chain resolved by :func:`plan`.
+
+    >>> from workbench.scene3d.model import Camera, Mesh, Object, Scene, Viewport
+    >>> tri = Mesh(np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    >>> s = Scene(Camera(), Viewport(8, 8), [Object(tri)], cull="off")
+    >>> f = Renderer(s).render()
+    >>> int((f.source >= 0).sum())  # the NDC triangle (0,0) (1,0) (0,1) covers 6 of the 64 centres
+    6
+    """
+
+    def __init__(self, scene: Scene, use: dict[str, str] | None = None, size: tuple[int, int] | None = None,
+                 registry: Registry | None = None):
+        self.plan: Plan = make_plan(scene, use, size, registry)
+        self.impl = {s: v.implementation() for s, v in self.plan.variants.items()}
+        self._normals: dict[int, np.ndarray] = {}
+
+    # -- per-frame geometry -------------------------------------------------------
+    def _items(self, frame: int) -> list[_Item]:
+        sc = self.plan.scene
+        items = []
+        for k, o in enumerate(sc.objects):
+            model = np.asarray(o.model, dtype=np.float64)
+            if sc.animation is not None and frame:
+                centre = model[:3, :3] @ o.mesh.positions.mean(axis=0) + model[:3, 3] \
+                    if len(o.mesh.positions) else np.zeros(3)
+                model = rotation_about(sc.animation.axis, sc.animation.degrees_per_frame * frame, centre) @ model
+            items.append(_Item(o, model, k, None))
+        base = list(items)
+        for s in sc.shadows:
+            for it in base:
+                if it.obj.casts_shadow:
+                    items.append(_Item(it.obj, np.asarray(s.matrix, dtype=np.float64) @ it.model, it.material,
+                                       np.asarray(s.colour, dtype=np.float64)))
+        return items
+
+    def _normals_of(self, obj: Object) -> np.ndarray:
+        key = id(obj.mesh)
+        if key not in self._normals:
+            self._normals[key] = _vertex_normals(obj.mesh)
+        return self._normals[key]
+
+    def materials(self) -> Materials:
+        return Materials.from_list([dict(ambient=o.material.ambient, diffuse=o.material.diffuse,
+                                         specular=o.material.specular, emissive=o.material.emissive,
+                                         shininess=o.material.shininess) for o in self.plan.scene.objects]
+                                   or [{}])
+
+    def lights(self) -> Lights:
+        sc = self.plan.scene
+        return Lights.from_list([l.as_dict() for l in sc.lights]).transformed(sc.camera.view)
+
+    # -- the chain ----------------------------------------------------------------
+    def render(self, frame: int = 0, exact_shading: bool = False) -> Frame:
+        """Render frame ``frame`` (the animation's k-th step).  With
+        ``exact_shading`` the shading is the reference's: per-fragment
+        float64 lighting with the surface's exact normal where the mesh
+        knows it (a sphere), else the interpolated one."""
+        p, impl = self.plan, self.impl
+        sc = p.scene
+        t = {}
+        clock = time.perf_counter
+        t0 = clock()
+        frequency = "fragment" if exact_shading and p.lit else p.frequency
+        attributes = p.attributes if not exact_shading or not p.lit else [("eye", 3), ("normal", 3)]
+        k_attr = sum(w for _, w in attributes)
+        materials, lights = self.materials(), self.lights()
+        shade_impl = impl["shade"]
+        if exact_shading:
+            shade_impl = _ReferenceLighting()
+        view, proj = sc.camera.view, sc.camera.projection
+
+        chunks, src_const, src_colour, src_material, src_item = [], [], [], [], []
+        items = self._items(frame)
+        tv = tl = 0.0
+        for n_item, it in enumerate(items):
+            m = it.obj.mesh
+            tris = np.asarray(m.triangles, dtype=np.int64)
+            if it.obj.polygon_mode != "fill" or len(tris) == 0:
+                continue
+            mv = view @ it.model
+            need_n = frequency in ("vertex", "fragment") and it.constant is None
+            a = clock()
+            out = vertex_stage.transform(impl["vertex"], m.positions, mv, proj,
+                                         self._normals_of(it.obj) if need_n else None)
+            tv += clock() - a
+            nt = len(tris)
+            const = it.constant is not None or frequency == "primitive" or (
+                frequency == "unlit" and "colour" not in dict(attributes))
+            colour = np.zeros((nt, 3))
+            a = clock()
+            if it.constant is not None:
+                colour[:] = it.constant
+            elif frequency == "primitive":
+                e = out.eye[tris]
+                fn = np.cross(e[:, 1] - e[:, 0], e[:, 2] - e[:, 0])
+                ln = np.linalg.norm(fn, axis=1)
+                fn[ln == 0] = (0.0, 0.0, 1.0)  # zero-area faces cover nothing; any normal will do
+                colour = shade_stage.light(shade_impl, e.mean(axis=1), fn / np.linalg.norm(fn, axis=1)[:, None],
+                                           np.full(nt, it.material, np.int64), materials, lights, p.reflection)
+            elif frequency == "unlit" and "colour" not in dict(attributes):
+                colour[:] = _unlit_colours(it.obj)[0] if len(m.positions) else 0.0
+            attrs = np.zeros((len(m.positions), k_attr))
+            if "colour" in dict(attributes):
+                if it.constant is not None:
+                    vc = np.broadcast_to(it.constant, (len(m.positions), 3))
+                elif frequency == "vertex":
+                    vc = shade_stage.light(shade_impl, out.eye, out.normals,
+                                           np.full(len(m.positions), it.material, np.int64),
+                                           materials, lights, p.reflection)
+                else:
+                    vc = _unlit_colours(it.obj)
+                attrs[:, _slice(attributes, "colour")] = vc
+            if "eye" in dict(attributes):
+                attrs[:, _slice(attributes, "eye")] = out.eye
+                if out.normals is not None:
+                    attrs[:, _slice(attributes, "normal")] = out.normals
+            tl += clock() - a
+            chunks.append((out.clip[tris], attrs[tris]))
+            src_const.append(np.full(nt, const))
+            src_colour.append(colour)
+            src_material.append(np.full(nt, it.material, np.int64))
+            src_item.append(np.full(nt, n_item, np.int64))
+        t["vertex"] = tv
+        t["lighting (per vertex / polygon)"] = tl
+        a = clock()
+        if chunks:
+            xyzw = np.concatenate([c[0] for c in chunks])
+            attrs = np.concatenate([c[1] for c in chunks])
+        else:
+            xyzw, attrs = np.zeros((0, 3, 4)), np.zeros((0, 3, k_attr))
+        src_const = np.concatenate(src_const) if src_const else np.zeros(0, bool)
+        src_colour = np.concatenate(src_colour) if src_colour else np.zeros((0, 3))
+        src_material = np.concatenate(src_material) if src_material else np.zeros(0, np.int64)
+        src_item = np.concatenate(src_item) if src_item else np.zeros(0, np.int64)
+        ct = ClipTriangles.from_arrays(xyzw, attrs)
+        t["assembly"] = clock() - a
+
+        a = clock()
+        x0, y0, vw, vh = p.viewport
+        clipped = clip3_stage.clip(impl["tri_clip"], ct, GuardBand.for_viewport(vw, vh))
+        t["tri_clip"] = clock() - a
+        a = clock()
+        wt = to_window(clipped, p.viewport)
+        from ..stages.raster import cull
+
+        wt = cull(wt, p.cull)
+        t["divide+viewport+cull"] = clock() - a
+        a = clock()
+        if p.depth is not None or not getattr(impl["hsr"], "needs_depth_buffer", True):
+            vis, shown = hsr_stage.visible(impl["hsr"], wt, impl["raster"], p.scissor, p.width, p.height,
+                                           p.depth)
+        else:  # nothing can occlude: draw in order
+            vis, shown = _painter(impl, wt, p)
+        t["raster+hsr"] = clock() - a
+
+        a = clock()
+        colour = np.empty((p.height, p.width, 3))
+        colour[:] = np.asarray(sc.background, dtype=np.float64)
+        flat_idx = np.flatnonzero(vis.tri.ravel() >= 0)
+        tri = vis.tri.ravel()[flat_idx]
+        src = shown.source[tri]
+        b = vis.b.reshape(-1, 3)[flat_idx]
+        is_const = src_const[src] if src.size else np.zeros(0, bool)
+        out_c = np.empty((flat_idx.size, 3))
+        if is_const.any():
+            out_c[is_const] = src_colour[src[is_const]]
+        var = ~is_const
+        if var.any():
+            if frequency in ("vertex", "unlit"):
+                out_c[var] = interp_stage.interpolate_indexed(
+                    impl["interp"], tri[var], b[var], shown.inv_w, shown.attrs[:, :, _slice(attributes, "colour")])
+            else:  # fragment
+                eye_n = interp_stage.interpolate_indexed(
+                    impl["interp"], tri[var], b[var], shown.inv_w,
+                    shown.attrs[:, :, _slice(attributes, "eye").start:_slice(attributes, "normal").stop])
+                pts, nrm = eye_n[:, :3], eye_n[:, 3:6]
+                if exact_shading:
+                    nrm = self._exact_normals(pts, nrm, src_item[src[var]], items)
+                ln = np.linalg.norm(nrm, axis=1, keepdims=True)
+                nrm = np.divide(nrm, ln, out=np.zeros_like(nrm), where=ln > 0)
+                out_c[var] = shade_stage.light(shade_impl, pts, nrm, src_material[src[var]], materials, lights,
+                                               p.reflection)
+        colour.reshape(-1, 3)[flat_idx] = out_c
+        t["interp+shade"] = clock() - a
+
+        a = clock()
+        source = np.full((p.height, p.width), -1, np.int64)
+        source.reshape(-1)[flat_idx] = src
+        if p.has_lines or p.has_points:
+            self._lines_and_points(items, vis, colour, source)
+        image = to_image(colour)
+        t["lines+frame buffer"] = clock() - a
+        t["total"] = clock() - t0
+        return Frame(colour, image, vis, shown, source, t,
+                     dict(triangles=int(ct.n), clipped=int(clipped.n), rasterized=int(wt.n),
+                          pixels=int(flat_idx.size)))
+
+    def _exact_normals(self, pts, nrm, item_ids, items):
+        """Replace interpolated normals by the exact ones of analytic
+        surfaces (a sphere's normal at p is p - centre, in object space,
+        carried to eye space by the normal matrix)."""
+        view = self.plan.scene.camera.view
+        nrm = nrm.copy()
+        for k in np.unique(item_ids):
+            it = items[int(k)]
+            ex = it.obj.mesh.exact_normal
+            if not ex or ex[0] != "sphere":
+                continue
+            sel = item_ids == k
+            mv = view @ it.model
+            inv = np.linalg.inv(mv)
+            p_obj = pts[sel] @ inv[:3, :3].T + inv[:3, 3]
+            n_obj = p_obj - np.asarray(ex[1], dtype=np.float64)
+            nrm[sel] = n_obj @ vertex_stage.normal_matrix(mv).T
+        return nrm
+
+    # -- lines and points -------------------------------------------------------------
+    def _lines_and_points(self, items, vis: Visibility, colour: np.ndarray, source: np.ndarray) -> None:
+        p, impl = self.plan, self.impl
+        sc = p.scene
+        view, proj = sc.camera.view, sc.camera.projection
+        seg0, seg1, seg_c = [], [], []
+        pts, pts_c, pts_size = [], [], []
+        for it in items:
+            m = it.obj.mesh
+            if not len(m.positions):
+                continue
+            mv = view @ it.model
+            out = vertex_stage.transform(impl["vertex"], m.positions, mv, proj)
+            vc = _unlit_colours(it.obj) if it.constant is None else np.broadcast_to(it.constant, (len(m.positions), 3))
+            edges = [np.asarray(m.lines, dtype=np.int64).reshape(-1, 2)]
+            tris = np.asarray(m.triangles, dtype=np.int64).reshape(-1, 3)
+            if it.obj.polygon_mode == "line" and len(tris):
+                e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+                edges.append(np.unique(np.sort(e, axis=1), axis=0))
+            if sc.silhouette is not None and it.constant is None and it.obj.polygon_mode == "fill" and len(tris):
+                from ..silhouette import silhouette_edges
+
+                sil = silhouette_edges(out.eye, tris)
+                if len(sil):
+                    seg0.append(out.clip[sil[:, 0]])
+                    seg1.append(out.clip[sil[:, 1]])
+                    seg_c.append(np.broadcast_to(np.asarray(sc.silhouette, dtype=np.float64), (len(sil), 3)))
+            e = np.concatenate(edges)
+            if len(e):
+                seg0.append(out.clip[e[:, 0]])
+                seg1.append(out.clip[e[:, 1]])
+                seg_c.append(vc[e[:, 0]])
+            pidx = np.asarray(m.points, dtype=np.int64)
+            if it.obj.polygon_mode == "point" and len(tris):
+                pidx = np.union1d(pidx, tris.ravel())
+            if len(pidx):
+                pts.append(out.clip[pidx])
+                pts_c.append(vc[pidx])
+                pts_size.append(np.full(len(pidx), float(it.obj.point_size)))
+        zbuf = vis.z if p.depth is not None else None
+        code = p.depth.code if p.depth is not None else None
+        if seg0:
+            p0, p1, cs = np.concatenate(seg0), np.concatenate(seg1), np.concatenate(seg_c)
+            res = clip_stage.clip_homogeneous(impl["clip"], p0, p1)
+            acc = np.flatnonzero(res.accepted)
+            if acc.size:
+                w0 = _ndc_to_window(res.p0[acc], p.viewport)
+                w1 = _ndc_to_window(res.p1[acc], p.viewport)
+                segs = line_stage.Segments.from_window(w0[:, :2], w1[:, :2])
+                fr = line_stage.rasterize(impl["line"], segs)
+                # Window depth along the segment at the major-axis parameter of each pixel.
+                d = np.abs(segs.i1 - segs.i0) >= np.abs(segs.j1 - segs.j0)
+                k = fr.prim
+                span = np.where(d[k], segs.i1[k] - segs.i0[k], segs.j1[k] - segs.j0[k]).astype(np.float64)
+                step = np.where(d[k], fr.i - segs.i0[k], fr.j - segs.j0[k]).astype(np.float64)
+                tt = np.divide(step, span, out=np.zeros_like(step), where=span != 0)
+                z = w0[k, 2] + tt * (w1[k, 2] - w0[k, 2]) - SILHOUETTE_BIAS
+                _write(fr.i, fr.j, z, cs[acc][k], p, zbuf, code, colour, source)
+        if pts:
+            cp, cc, cs = np.concatenate(pts), np.concatenate(pts_c), np.concatenate(pts_size)
+            x, y, z, w = cp.T
+            inside = (w > 0) & (np.abs(x) <= w) & (np.abs(y) <= w) & (np.abs(z) <= w)
+            win = _ndc_to_window(cp[inside], p.viewport)
+            cc, cs = cc[inside], cs[inside]
+            ii, jj, zz, col = [], [], [], []
+            for s in np.unique(cs):
+                sel = cs == s
+                # Square of side s centred on the point: centres in [x - s/2, x + s/2).
+                lo = np.ceil(win[sel, :2] - s / 2 - 0.5).astype(np.int64)
+                n = int(np.ceil(s))
+                for dj in range(n + 1):
+                    for di in range(n + 1):
+                        ci = lo[:, 0] + di
+                        cj = lo[:, 1] + dj
+                        ok = ((ci + 0.5 >= win[sel, 0] - s / 2) & (ci + 0.5 < win[sel, 0] + s / 2)
+                              & (cj + 0.5 >= win[sel, 1] - s / 2) & (cj + 0.5 < win[sel, 1] + s / 2))
+                        ii.append(ci[ok]), jj.append(cj[ok]), zz.append(win[sel, 2][ok]), col.append(cc[sel][ok])
+            if ii:
+                _write(np.concatenate(ii), np.concatenate(jj), np.concatenate(zz), np.concatenate(col), p, zbuf,
+                       code, colour, source)
+
+
+def _write(i, j, z, c, p: Plan, zbuf, code, colour, source) -> None:
+    """Write fragments in order: scissored, depth-tested against ``zbuf``
+    (quantised, less) and written into it when there is one, else the last
+    write wins.  Vectorised: the sequential less-test keeps, per pixel, the
+    first fragment of least depth among those nearer than the buffer."""
+    sc = p.scissor
+    ok = (i >= sc.x0) & (i < sc.x1) & (j >= sc.y0) & (j < sc.y1) & (z >= 0) & (z <= 1)
+    i, j, z, c = i[ok], j[ok], z[ok], c[ok]
+    if i.size == 0:
+        return
+    pix = j * p.width + i
+    if zbuf is None:
+        k = line_stage.last_writes(pix)
+    else:
+        zq = quantize_depth(z, code)
+        cand = np.flatnonzero(zq < zbuf.ravel()[pix])
+        order = cand[np.lexsort((cand, zq[cand], pix[cand]))]
+        first = np.ones(order.size, bool)
+        first[1:] = pix[order][1:] != pix[order][:-1]
+        k = order[first]
+        zbuf.ravel()[pix[k]] = zq[k]
+    colour.reshape(-1, 3)[pix[k]] = c[k]
+    source.ravel()[pix[k]] = -2
+
+
+def _slice(attributes, name) -> slice:
+    k = 0
+    for n, w in attributes:
+        if n == name:
+            return slice(k, k + w)
+        k += w
+    raise KeyError(name)
+
+
+def _ndc_to_window(clip: np.ndarray, viewport) -> np.ndarray:
+    """Perspective division and the viewport transform of (N, 4) clip
+    points: (x, y, z) window with z = (z_ndc + 1) / 2."""
+    x0, y0, vw, vh = viewport
+    w = clip[:, 3]
+    out = np.empty((clip.shape[0], 3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[:, 0] = x0 + (clip[:, 0] / w + 1.0) * (vw / 2.0)
+        out[:, 1] = y0 + (clip[:, 1] / w + 1.0) * (vh / 2.0)
+        out[:, 2] = (clip[:, 2] / w + 1.0) / 2.0
+    return out
+
+
+def to_window(tris: ClipTriangles, viewport) -> WindowTriangles:
+    """Perspective division and viewport transform of clipped triangles
+    (OpenGL 4.6 13.8): x_w = x0 + (x/w + 1) vw / 2, likewise y, z_w =
+    (z/w + 1) / 2; inv_w = 1 / w.  Vertices with w <= 0 cannot reach here
+    (clipping removed them); if one does, it is an error naming it."""
+    xyzw = tris.xyzw.reshape(-1, 4)
+    w = xyzw[:, 3]
+    if w.size and not np.all(w > 0):
+        raise InputError("tri_clip output", "a clipped vertex has w <= 0: the clipper let it through")
+    win = _ndc_to_window(xyzw, viewport).reshape(-1, 3, 3)
+    return WindowTriangles(np.ascontiguousarray(win[:, :, :2]), np.ascontiguousarray(win[:, :, 2]),
+                           (1.0 / w).reshape(-1, 3), tris.source, tris.attrs)
+
+
+def _painter(impl, wt: WindowTriangles, p: Plan):
+    """No depth buffer: draw in order, the last write wins."""
+    from ..stages.raster import resolve
+
+    return resolve(impl["raster"], wt, p.scissor, p.width, p.height, None), wt
+
+
+class _ReferenceLighting:
+    """The readable float64 lighting equation, as a shade implementation."""
+
+    frequency = "fragment"
+
+    def light(self, points, normals, material, materials, lights, reflection):
+        return shade_stage.lighting(points, normals, material, materials, lights, reflection)

@@ -1,0 +1,115 @@
+"""Study: shading error on a lit sphere, flat vs Gouraud vs Phong (and any
+other registered shade variant), against the exact reference.
+
+The reference (docs/conventions.md, "Shading"): per-fragment float64
+lighting at the same visible surface points, with the sphere's exact
+normal (p - centre).  Every variant is rendered through the same chain
+(same clipping, rasterization and visibility), so the difference is the
+shading alone.  Error: RMSE and maximum absolute error in linear RGB over
+the covered pixels, with the median frame time beside it.
+
+``run(out_dir)`` writes ``shading.json``, ``shading.png`` (the renders, the
+reference and a diff heatmap of each) and ``shading.md``, and returns the
+table.  Complexity: one render per variant and one reference render.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..registry import get_registry
+
+
+def sphere_scene(size: int = 256, depth: int = 3, base: str = "octahedron", reflection: str = "phong"):
+    """One lit sphere (radius 1, eye at distance 3, fovy 40 degrees), a
+    point light up and to the left, a white specular highlight."""
+    from ..scene3d.camera import look_at, perspective
+    from ..scene3d.meshes import sphere
+    from ..scene3d.model import Camera, Light, Material, Object, Scene, Viewport
+
+    mesh = sphere(depth, base=base)
+    cam = Camera(look_at((0, 0, 3), (0, 0, 0), (0, 1, 0)), perspective(40, 1.0, 0.1, 10.0), eye=np.array([0, 0, 3.0]))
+    mat = Material(ambient=(0.08, 0.03, 0.02), diffuse=(0.8, 0.3, 0.2), specular=(0.6, 0.6, 0.6), shininess=40)
+    light = Light(kind="point", position=(-3, 3, 4), ambient=(1, 1, 1), diffuse=(1, 1, 1), specular=(1, 1, 1))
+    return Scene(cam, Viewport(size, size), [Object(mesh, material=mat)], [light], reflection=reflection,
+                 name=f"sphere ({base}, depth {depth})")
+
+
+def run(out_dir, size: int = 256, depth: int = 3, repeats: int = 3, variants=None) -> list[dict]:
+    from ..render3d.pipeline import Renderer
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    reg = get_registry()
+    scene = sphere_scene(size, depth)
+    chosen = variants or _one_per_algorithm(reg)
+    ref = Renderer(scene, {"shade": chosen[0].id.split("/")[1]}).render(exact_shading=True)
+    covered = ref.source >= 0
+    rows, renders = [], []
+    for v in chosen:
+        r = Renderer(scene, {"shade": v.id.split("/", 1)[1]})
+        r.render()  # warm (JIT)
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            f = r.render()
+            times.append(time.perf_counter() - t)
+        diff = np.abs(f.colour - ref.colour)[covered]
+        rows.append(dict(variant=v.id, frequency=getattr(v.implementation(), "frequency", "?"),
+                         rmse=float(np.sqrt(np.mean(diff ** 2))), max_abs=float(diff.max()),
+                         pixels=int(covered.sum()), median_ms=float(np.median(times) * 1e3)))
+        renders.append((v.id, f))
+    (out / "shading.json").write_text(json.dumps(dict(scene=scene.name, size=size, rows=rows), indent=2))
+    _figure(out / "shading.png", renders, ref, covered)
+    lines = [f"# Shading error on {scene.name}, {size}x{size}", "",
+             "Reference: per-fragment float64 lighting with the exact sphere normal, at the same visible points.",
+             "", "| variant | frequency | RMSE | max abs | pixels | median ms |", "|---|---|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['variant']} | {r['frequency']} | {r['rmse']:.3g} | {r['max_abs']:.3g} | {r['pixels']} "
+                     f"| {r['median_ms']:.1f} |")
+    lines += ["", "![renders and diff heatmaps](shading.png)", ""]
+    (out / "shading.md").write_text("\n".join(lines))
+    return rows
+
+
+def _one_per_algorithm(reg) -> list:
+    """Each shade algorithm once, on its fastest CPU backend (Numba when available)."""
+    rank = {"numba": 0, "reference": 1}
+    best = {}
+    for v in reg.variants(stage="shade", available=True):
+        if v.algorithm not in best or rank.get(v.backend, 2) < rank.get(best[v.algorithm].backend, 2):
+            best[v.algorithm] = v
+    order = {"flat": 0, "gouraud": 1, "phong": 2}
+    return sorted(best.values(), key=lambda v: (order.get(v.algorithm, 9), v.algorithm))
+
+
+def _figure(path, renders, ref, covered) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..render3d.pipeline import to_image
+
+    n = len(renders) + 1
+    fig, ax = plt.subplots(2, n, figsize=(2.6 * n, 5.4))
+    vmax = max(float(np.abs(f.colour - ref.colour)[covered].max()) for _, f in renders) or 1.0
+    for k, (vid, f) in enumerate(renders):
+        ax[0, k].imshow(f.image[::-1])
+        ax[0, k].set_title(vid.replace("shade/", ""), fontsize=8)
+        d = np.where(covered, np.abs(f.colour - ref.colour).max(axis=2), np.nan)
+        im = ax[1, k].imshow(d[::-1], cmap="magma", vmin=0, vmax=vmax)
+    ax[0, -1].imshow(to_image(ref.colour)[::-1])
+    ax[0, -1].set_title("exact reference", fontsize=8)
+    ax[1, -1].axis("off")
+    fig.colorbar(im, ax=ax[1, -1], fraction=0.8, label="max |error| (linear RGB)")
+    for a in ax.ravel():
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
