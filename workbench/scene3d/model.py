@@ -53,7 +53,8 @@ class Material:
     """Phong material (Angel & Shreiner 5.3-5.4): RGB ambient, diffuse,
     specular, emissive reflectances and the shininess exponent.
     ``use_vertex_colours``: per-vertex colours (when the mesh has them)
-    replace ambient and diffuse (OpenGL's colour material)."""
+    replace ambient and diffuse (OpenGL's glColorMaterial with
+    GL_AMBIENT_AND_DIFFUSE); unlit, they are the colour drawn."""
 
     ambient: tuple = (0.1, 0.1, 0.1)
     diffuse: tuple = (0.8, 0.8, 0.8)
@@ -144,6 +145,7 @@ class Animation:
 
     axis: tuple = (0.0, 1.0, 0.0)
     degrees_per_frame: float = 10.0
+    frames: int = 36  # how many frames ``workbench render`` writes when --frames is not given
 
 
 @dataclass
