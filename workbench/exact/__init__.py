@@ -20,6 +20,7 @@ SCORERS = {
     "polyfill": ("workbench.exact.polyfill", "score"),
     "triangulate": ("workbench.exact.triangulate", "score"),
     "region_fill": ("workbench.exact.region_fill", "score"),
+    "shade": ("workbench.exact.shade", "score"),
 }
 
 

@@ -36,7 +36,14 @@ Protocol (``Variant.load()`` returns it):
 ``light(points (N, 3), normals (N, 3) unit, material (N,) int64,
 materials: Materials, lights: Lights, reflection: str) -> colours (N, 3)``
     ``reflection`` is ``"phong"`` or ``"blinn"``.  A variant may post-process
-    (toon shading quantises the diffuse and specular terms).
+    (toon shading quantises the diffuse and specular terms).  The boundary
+    :func:`light` refuses non-finite points and normalises the normals (a
+    zero-length one is an error).
+
+Optional attributes: ``tolerance`` (float, the largest |difference| per
+channel from ``reference_lighting``, relative to max(1, |value|)),
+``reference_lighting`` (the readable function the variant must match;
+default :func:`lighting`), and ``bands`` for non-photorealistic variants.
 
 >>> m = Materials.single(diffuse=(1, 1, 1))
 >>> L = Lights.from_list([dict(kind="distant", direction=(0, 0, -1), diffuse=(1, 1, 1))])
@@ -148,7 +155,8 @@ class Lights:
             cut = float(it.get("cutoff", 180.0))
             if kind == "spot" and not (0 < cut <= 90 or cut == 180):
                 raise InputError(f"{where}.cutoff", f"must lie in (0, 90] degrees or be 180, got {cut}")
-            cols["cos_cutoff"].append(-1.0 if cut == 180 else float(np.cos(np.radians(cut))))
+            # 180 degrees: an ordinary point light (no cone, no falloff); 90: exactly 0, not 6e-17.
+            cols["cos_cutoff"].append(-1.0 if cut == 180 else 0.0 if cut == 90 else float(np.cos(np.radians(cut))))
             e = float(it.get("exponent", 0.0))
             if not (np.isfinite(e) and e >= 0):
                 raise InputError(f"{where}.exponent", f"must be finite and >= 0, got {e}")
@@ -215,7 +223,7 @@ def lighting(points, normals, material, materials: Materials, lights: Lights, re
             l = np.divide(to_light, d, out=np.zeros_like(p), where=d > 0)
             a, b, c = lights.attenuation[k]
             att = 1.0 / (a + b * d + c * d * d)
-            if kind == 2:
+            if kind == 2 and lights.cos_cutoff[k] > -1.0:  # cutoff 180 is a point light
                 cos_t = -(l @ lights.direction[k])[:, None]
                 att = att * np.where(cos_t >= lights.cos_cutoff[k],
                                      np.maximum(cos_t, 0.0) ** lights.exponent[k], 0.0)
@@ -249,6 +257,9 @@ def light(impl, points, normals, material, materials: Materials, lights: Lights,
         raise InputError("material", f"must have shape ({points.shape[0]},), got {material.shape}")
     if points.shape[0] == 0:
         return np.zeros((0, 3))
+    if not np.all(np.isfinite(points)):
+        raise InputError("points", "must be finite")
+    normals = unit_normals(normals)
     if material.min() < 0 or material.max() >= materials.n:
         raise InputError("material", f"indices must lie in [0, {materials.n})")
     return impl.light(points, normals, material, materials, lights, reflection)
