@@ -77,12 +77,27 @@ def test_core_imports_no_plugin():
 
 
 def test_registry_is_cheap():
-    """Registering imports no implementation: no numba, no pyopencl, no plugin backend module."""
+    """Registering imports no implementation: no numba, no pyopencl, no plugin backend module
+    (availability by ``requires`` is decided with find_spec)."""
+    code = (
+        "import sys, json\n"
+        "from workbench.registry import get_registry\n"
+        "r = get_registry(); [v.available for v in r.variants() if not v.check]\n"
+        "mods = [m for m in sys.modules if m.split('.')[0] in ('numba', 'pyopencl', 'llvmlite', 'cv2')"
+        " or (m.startswith('workbench_plugins.') and m.count('.') >= 2)]\n"
+        "print(json.dumps(mods))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_availability_checks_import_only_their_backend_package():
+    """A variant's ``check`` (the OpenCL platform probe) may import pyopencl, never numba, cv2
+    or a plugin's backend module."""
     code = (
         "import sys, json\n"
         "from workbench.registry import get_registry\n"
         "r = get_registry(); [v.available for v in r.variants()]\n"
-        "mods = [m for m in sys.modules if m.split('.')[0] in ('numba', 'pyopencl', 'llvmlite', 'cv2')"
+        "mods = [m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite', 'cv2')"
         " or (m.startswith('workbench_plugins.') and m.count('.') >= 2)]\n"
         "print(json.dumps(mods))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -1,6 +1,7 @@
 """The ``workbench`` command line.
 
     workbench list [--stage S] [--json]       every variant and its availability
+    workbench list --devices [--json]         the OpenCL platforms and devices
     workbench draw SCENE.toml -o out.png [--use STAGE=ALGORITHM[@BACKEND] ...] [--explain]
     workbench render SCENE.toml -o out.png [--use STAGE=VARIANT ...] [--size WxH] [--frames N] [--explain]
                                               render a 3D scene (GIF when N > 1)
@@ -11,6 +12,10 @@
                                               figures, galleries, HTML and Markdown
     workbench check-plugin MODULE_OR_DISTRIBUTION [--max-examples N] [--json]
                                               run the conformance suite on a plugin
+
+``workbench --opencl-device SPEC COMMAND ...`` (or the environment variable
+WORKBENCH_OPENCL_DEVICE) chooses the OpenCL device of every ``@opencl``
+variant: ``PLATFORM_SUBSTRING[:DEVICE_INDEX]`` (default: PoCL's CPU device).
 
 Every command has ``--help``.  Bad input (a malformed scene, an unknown
 variant) prints one clear error line and exits with status 2, never a
@@ -43,6 +48,8 @@ def _parse_use(values: list[str] | None) -> dict[str, str]:
 def cmd_list(args) -> int:
     from .registry import get_registry
 
+    if getattr(args, "devices", False):
+        return _list_devices(args)
     reg = get_registry()
     variants = reg.variants(stage=args.stage)
     if args.json:
@@ -60,6 +67,30 @@ def cmd_list(args) -> int:
             ref = " [reference]" if v.id == spec.reference else ""
             tags = f" ({', '.join(sorted(v.tags))})" if v.tags else ""
             print(f"    {v.id:<40} {v.name}{tags}{ref} - {status}")
+    return 0
+
+
+def _list_devices(args) -> int:
+    from .opencl import current_spec, list_devices, unavailable_reason
+
+    rows = list_devices()
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    if not rows:
+        print(f"no OpenCL device: {unavailable_reason() or 'none found'}")
+        return 0
+    spec = current_spec()
+    print(f"OpenCL devices (choose with --opencl-device SPEC or WORKBENCH_OPENCL_DEVICE; "
+          f"now {spec!r})" if spec else
+          "OpenCL devices (choose with --opencl-device SPEC or WORKBENCH_OPENCL_DEVICE; default: PoCL CPU)")
+    for r in rows:
+        mark = "*" if r["selected"] else " "
+        print(f"  {mark} {r['spec']:<6} {r['platform']} / {r['device']} [{r['type']}, "
+              f"{r['compute_units']} compute units, {r['global_mem_mb']} MiB, "
+              f"fp64 {'yes' if r['fp64'] else 'no'}, {r['version']}]")
+    if not any(r["selected"] for r in rows):
+        print(f"  (no device selected: {unavailable_reason()})")
     return 0
 
 
@@ -158,6 +189,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="workbench", description=(
         "A workbench for the classic raster-graphics pipeline: swappable stage variants "
         "(plugins), measured for speed and error."))
+    p.add_argument("--opencl-device", metavar="SPEC",
+                   help="OpenCL device for every @opencl variant: PLATFORM_SUBSTRING[:DEVICE_INDEX] "
+                        "(default: PoCL's CPU device; also the WORKBENCH_OPENCL_DEVICE variable); "
+                        "see 'workbench list --devices'")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -166,6 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--stage", help="only this stage (e.g. line, clip, polyfill)")
     pl.add_argument("--json", action="store_true",
                     help="print a JSON list of objects with id, stage, algorithm, backend, available, reason, ...")
+    pl.add_argument("--devices", action="store_true",
+                    help="list the OpenCL platforms and devices instead (* marks the one in use)")
     pl.set_defaults(func=cmd_list)
 
     pd = sub.add_parser("draw", help="draw a 2D scene file to PNG",
@@ -207,6 +244,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.opencl_device is not None:
+        import os
+
+        # the environment, so worker processes (workbench compare) inherit the choice
+        os.environ["WORKBENCH_OPENCL_DEVICE"] = args.opencl_device
     try:
         return args.func(args)
     except (InputError, UnknownVariantError, VariantUnavailableError) as exc:

@@ -81,6 +81,13 @@ class Variant:
         ``"antialiased"``, ``"float32"``...
     description
         One paragraph: what the variant does differently and its cost.
+    check
+        Optional ``"module:function"`` run (each time availability is asked,
+        after the ``requires`` pass; it should cache what it can) as
+        ``function(variant) -> reason``: an empty
+        string when the variant can run here, else why not (an OpenCL
+        variant with pyopencl installed but no platform, say).  It is never
+        run at registration.
     """
 
     stage: str
@@ -91,6 +98,7 @@ class Variant:
     requires: tuple[str, ...] = ()
     tags: frozenset[str] = field(default_factory=frozenset)
     description: str = ""
+    check: str = ""
     plugin: str = ""  # filled in by the registry: which plugin provided it
 
     def __post_init__(self):
@@ -114,6 +122,12 @@ class Variant:
         missing = [m for m in self.requires if not _module_findable(m)]
         if missing:
             return "missing requirement" + ("s " if len(missing) > 1 else " ") + ", ".join(missing)
+        if self.check:  # not cached here: it may depend on the environment (a device choice)
+            module_name, _, attr = self.check.partition(":")
+            try:
+                return str(getattr(importlib.import_module(module_name), attr)(self) or "")
+            except Exception as exc:  # a broken check must not break listing
+                return f"availability check {self.check} failed: {type(exc).__name__}: {exc}"
         return ""
 
     @property
@@ -146,6 +160,7 @@ class Variant:
             "backend": self.backend, "name": self.name, "available": self.available,
             "reason": self.unavailable_reason, "requires": list(self.requires),
             "tags": sorted(self.tags), "plugin": self.plugin, "description": self.description,
+            "check": self.check,
         }
 
 

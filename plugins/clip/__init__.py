@@ -44,3 +44,21 @@ def workbench_variants():
                 description="The reference's per-segment functions compiled with Numba inside one "
                             "prange kernel over the batch; bit-identical to the reference."),
     ]
+
+
+@hookimpl(specname="workbench_variants")
+def workbench_opencl_variants():
+    """The OpenCL backends (issue 5): same algorithms, bit-identical, one work item per segment."""
+    return [
+        Variant(stage="clip", algorithm="liang_barsky", backend="opencl",
+                name="Liang-Barsky (OpenCL)",
+                load="workbench_plugins.clip.liang_barsky_opencl:OpenCL", requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason",
+                description="The Numba kernel's branch-free Liang-Barsky as an OpenCL kernel, one "
+                            "work item per segment, float64 without contraction; bit-identical to "
+                            "the reference (tolerance 0)."),
+        Variant(stage="clip", algorithm="cohen_sutherland", backend="opencl",
+                name="Cohen-Sutherland (OpenCL)",
+                load="workbench_plugins.clip.cohen_sutherland_opencl:OpenCL", requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason",
+                description="The reference's outcode subdivision as an OpenCL kernel, one work item "
+                            "per segment; bit-identical to the reference (tolerance 0)."),
+    ]

@@ -58,3 +58,24 @@ def workbench_variants():
                 requires=("numba",), tags={"antialiased", "symmetric"},
                 description="Wu's line compiled with Numba; draw() blends into the frame buffer."),
     ]
+
+
+@hookimpl(specname="workbench_variants")
+def workbench_opencl_variants():
+    """The OpenCL backends (issue 5): same algorithms and pixels, built on first use."""
+    return [
+        Variant(stage="line", algorithm="bresenham", backend="opencl",
+                name="Bresenham (OpenCL)", load=_P + "bresenham_opencl:OpenCL",
+                requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason", tags={"exact", "symmetric"},
+                description="Bresenham on OpenCL: rasterize with one work item per segment; draw() "
+                            "with one work item per band of rows, segments in order, the decision "
+                            "variable started in closed form at the band (race-free plain stores)."),
+        Variant(stage="line", algorithm="dda", backend="opencl",
+                name="DDA float64 (OpenCL)", load=_P + "dda_opencl:OpenCL", requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason",
+                description="The float64 DDA on OpenCL (cl_khr_fp64, no contraction); draw() by "
+                            "bands, each re-running the accumulation from the segment's start."),
+        Variant(stage="line", algorithm="dda_float32", backend="opencl",
+                name="DDA float32 (OpenCL)", load=_P + "dda_opencl:Float32OpenCL",
+                requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason", tags={"float32"},
+                description="The float32 DDA on OpenCL, bit-identical to the float32 reference."),
+    ]

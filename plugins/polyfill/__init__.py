@@ -48,3 +48,18 @@ def workbench_variants():
                             "row to row with an exact integer DDA (no division per row) and "
                             "draw() writes spans straight into the frame buffer."),
     ]
+
+
+@hookimpl(specname="workbench_variants")
+def workbench_opencl_variants():
+    """The OpenCL backend (issue 5): scan conversion, identical spans, built on first use."""
+    return [
+        Variant(stage="polyfill", algorithm="scanline", backend="opencl",
+                name="Scan conversion (OpenCL)",
+                load="workbench_plugins.polyfill.scanline_opencl:OpenCL", requires=("pyopencl",), check="workbench.opencl:variant_unavailable_reason",
+                tags={"exact"},
+                description="The Numba scan conversion (edge table, active edge list, exact integer "
+                            "edge DDA) in OpenCL C: fill() one work item per polygon in two passes "
+                            "(count, then write at the prefix-sum offsets); draw() one work item "
+                            "per band of rows, polygons in order (race-free plain stores)."),
+    ]
