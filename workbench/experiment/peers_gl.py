@@ -82,7 +82,7 @@ _PROBE = ("import moderngl\n"
 def _create():
     import moderngl
 
-    os.environ.update(GL_ENV)
+    os.environ.update({k: v for k, v in GL_ENV.items() if k != "LP_NUM_THREADS" or k not in os.environ})
     ctx = moderngl.create_standalone_context(backend="egl")
     renderer = ctx.info.get("GL_RENDERER", "")
     if "llvmpipe" not in renderer:
