@@ -3,8 +3,8 @@
 * The lighting reference (:func:`workbench.stages.shade.lighting`) against
   values computed by hand: head-on and 45-degree distant lights (Phong and
   Blinn-Phong), a point light's attenuation, a spotlight's falloff and cone,
-  several lights, several materials.  Three known defects of the reference
-  are recorded as strict xfails (see ``test_reference_defect_*``).
+  several lights, several materials, and the spot cone's edge cases
+  (``test_spot_cutoff_*``).
 * Properties over every registered variant (hypothesis): linearity in the
   lights' intensities and additivity over lights; Phong and Blinn-Phong agree
   at the mirror direction; the n.h formulation (symmetric in l and v, 1 on
@@ -133,24 +133,17 @@ def test_lighting_zero_shininess_and_eye():
     assert np.allclose(_ref([0, 0, 0], [0, 0, 1], lights, specular=1.0, shininess=0.0), 0.0)
 
 
-@pytest.mark.xfail(strict=True, reason="reference defect: Lights.from_list stores cos(90 deg) = 6.1e-17, so the "
-                                       "edge of a 90-degree cone (cos t = 0 exactly) is not lit although the "
-                                       "cone's edge is inclusive")
-def test_reference_defect_cutoff_90_edge():
+def test_spot_cutoff_90_edge_is_lit():
     lights = [dict(kind="spot", position=(0, 0, 0), direction=(0, 0, -1), cutoff=90, diffuse=1)]
     assert np.allclose(_ref([2, 0, 0], [-1, 0, 0], lights, diffuse=1.0), 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="reference defect: cutoff 180 should be an ordinary point light, but the "
-                                       "spot factor max(cos t, 0)**exponent is still applied")
-def test_reference_defect_cutoff_180_with_exponent():
+def test_spot_cutoff_180_is_a_point_light_whatever_the_exponent():
     lights = [dict(kind="spot", position=(0, 0, 0), direction=(0, 0, -1), cutoff=180, exponent=2, diffuse=1)]
     assert np.allclose(_ref([2, 0, 0], [-1, 0, 0], lights, diffuse=1.0), 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="reference defect: with cutoff 180 (cos = -1) the rounded cos t of a point "
-                                       "straight behind the spot is -1.0000000000000002 < -1, so it is unlit")
-def test_reference_defect_cutoff_180_behind():
+def test_spot_cutoff_180_lights_straight_behind():
     lights = [dict(kind="spot", position=(0, 0, 0), direction=(1, 1, 1), cutoff=180, diffuse=1)]
     assert np.allclose(_ref([-2, -2, -2], [1, 1, 1], lights, diffuse=1.0), 1.0)
 

@@ -49,6 +49,26 @@ def interpolate_indexed(tri, b, inv_w, attrs, perspective, out):
             out[p, c] = l0 * attrs[t, 0, c] + l1 * attrs[t, 1, c] + l2 * attrs[t, 2, c]
 
 
+@numba.njit(cache=True, nogil=True, parallel=True)
+def interpolate_visible(tri, b, inv_w, attrs, perspective, out):
+    h, w = tri.shape
+    for j in numba.prange(h):
+        for i in range(w):
+            t = tri[j, i]
+            if t < 0:
+                continue
+            if perspective:
+                q0 = b[j, i, 0] * inv_w[t, 0]
+                q1 = b[j, i, 1] * inv_w[t, 1]
+                q2 = b[j, i, 2] * inv_w[t, 2]
+                s = q0 + q1 + q2
+                l0, l1, l2 = q0 / s, q1 / s, q2 / s
+            else:
+                l0, l1, l2 = b[j, i, 0], b[j, i, 1], b[j, i, 2]
+            for c in range(attrs.shape[2]):
+                out[j, i, c] = l0 * attrs[t, 0, c] + l1 * attrs[t, 1, c] + l2 * attrs[t, 2, c]
+
+
 def run_interpolate_indexed(tri, b, inv_w, attrs, perspective):
     out = np.empty((b.shape[0], attrs.shape[2]))
     if b.shape[0]:

@@ -3,7 +3,7 @@ for the mathematics): weights and weighted sum fused in one parallel pass
 over the pixels.  Agrees with the reference within 1e-12 relative (summation
 order).  O(P K)."""
 
-from ._kernels_numba import run_interpolate, run_interpolate_indexed, run_weights
+from ._kernels_numba import interpolate_visible, run_interpolate, run_interpolate_indexed, run_weights
 
 
 class Numba:
@@ -15,3 +15,7 @@ class Numba:
 
     def interpolate_indexed(self, tri, b, inv_w, attrs):
         return run_interpolate_indexed(tri, b, inv_w, attrs, False)
+
+    def interpolate_visible(self, tri, b, inv_w, attrs, out):
+        if tri.size:
+            interpolate_visible(tri, b, inv_w, attrs, False, out)

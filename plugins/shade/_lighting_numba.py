@@ -120,7 +120,7 @@ def lighting_kernel(points, normals, material, m_ambient, m_diffuse, m_specular,
                 else:
                     at_light = True
                 att = 1.0 / ((attenuation[k, 0] + attenuation[k, 1] * d) + attenuation[k, 2] * d * d)
-                if kk == 2:  # spot: cos t = (-l).direction, the cone's edge inclusive
+                if kk == 2 and cos_cutoff[k] > -1.0:  # spot (cutoff 180: a point light): cos t = (-l).direction, the cone's edge inclusive
                     cos_t = -((lx * l_direction[k, 0] + ly * l_direction[k, 1]) + lz * l_direction[k, 2])
                     if cos_t >= cos_cutoff[k]:
                         att = att * (max(cos_t, 0.0) ** exponent[k])

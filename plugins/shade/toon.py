@@ -95,7 +95,7 @@ def toon_lighting(points, normals, material, materials: Materials, lights: Light
             l = np.divide(to_light, d, out=np.zeros_like(p), where=d > 0)
             a, b, c = lights.attenuation[k]
             att = 1.0 / (a + b * d + c * d * d)            # distance term 1 / (a + b d + c d^2)
-            if kind == 2:                                  # spot: cos^e inside the inclusive cone
+            if kind == 2 and lights.cos_cutoff[k] > -1.0:                                # spot: cos^e inside the inclusive cone
                 cos_t = -(l @ lights.direction[k])[:, None]
                 att = att * np.where(cos_t >= lights.cos_cutoff[k],
                                      np.maximum(cos_t, 0.0) ** lights.exponent[k], 0.0)

@@ -36,6 +36,9 @@ def cmd_render(args) -> int:
 
     scene = load_scene(args.scene)
     size = parse_size(args.size) if args.size else None
+    if args.frames is None:
+        args.frames = scene.animation.frames if scene.animation is not None and str(args.output).lower().endswith(
+            ".gif") else 1
     if args.frames < 1:
         raise InputError("--frames", f"must be >= 1, got {args.frames}")
     out = str(args.output)
@@ -73,7 +76,9 @@ def add_parser(sub) -> None:
     pr.add_argument("--use", action="append", metavar="STAGE=ALGORITHM[@BACKEND]",
                     help="choose a variant for a stage, e.g. --use shade=phong --use hsr=depth_sort (repeatable)")
     pr.add_argument("--size", metavar="WxH", help="frame-buffer size (default: the scene's viewport)")
-    pr.add_argument("--frames", type=int, default=1, help="render N frames of the scene's animation (GIF output)")
+    pr.add_argument("--frames", type=int, default=None,
+                    help="render N frames of the scene's animation (GIF output); default 1, or the scene's "
+                         "[animation] frames when the output is a .gif")
     pr.add_argument("--fps", type=float, default=10.0, help="GIF frame rate (default 10)")
     pr.add_argument("--explain", action="store_true",
                     help="print the resolved chain of stages and what it allocates")

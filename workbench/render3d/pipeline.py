@@ -62,22 +62,47 @@ class Frame:
 
     ``colour`` float64 (H, W, 3) linear RGB, unclamped; ``image`` uint8
     (H, W, 3), row 0 at the bottom; ``visibility`` what each pixel shows
-    (``tri`` indexes ``triangles``); ``source`` int64 (H, W) the scene
-    triangle each pixel shows (-1 background); ``timings`` seconds per step.
+    (``tri`` indexes ``triangles``); :attr:`source` the scene triangle each
+    pixel shows; ``timings`` seconds per step.
     """
 
     colour: np.ndarray
     image: np.ndarray
     visibility: Visibility
     triangles: WindowTriangles
-    source: np.ndarray
+    overlay: np.ndarray | None = None  # bool (H, W): pixels last written by a line or point
     timings: dict[str, float] = field(default_factory=dict)
     stats: dict[str, int] = field(default_factory=dict)
 
+    @property
+    def source(self) -> np.ndarray:
+        """int64 (H, W): the scene triangle each pixel shows, -1 for the
+        background, -2 where a line or point was drawn last."""
+        if getattr(self, "_source", None) is None:
+            tri = self.visibility.tri
+            src = np.full(tri.shape, -1, np.int64)
+            on = tri >= 0
+            src[on] = self.triangles.source[tri[on]]
+            if self.overlay is not None:
+                src[self.overlay] = -2
+            self._source = src
+        return self._source
 
-def to_image(colour: np.ndarray) -> np.ndarray:
+
+def to_image_reference(colour: np.ndarray) -> np.ndarray:
     """Linear RGB to 8 bits: clamp to [0, 1], scale by 255, round half to even."""
     return np.rint(np.clip(colour, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def to_image(colour: np.ndarray) -> np.ndarray:
+    """:func:`to_image_reference` in one parallel pass (Numba)."""
+    from ._kernels import to_image as kernel
+
+    colour = np.ascontiguousarray(colour, dtype=np.float64)
+    out = np.empty(colour.shape, np.uint8)
+    if colour.size:
+        kernel(colour, out)
+    return out
 
 
 def rotation_about(axis, degrees: float, centre) -> np.ndarray:
@@ -92,6 +117,40 @@ def rotation_about(axis, degrees: float, centre) -> np.ndarray:
     tr, ti = np.eye(4), np.eye(4)
     tr[:3, 3], ti[:3, 3] = c, -c
     return tr @ r @ ti
+
+
+def shadow_points(matrix: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """(N, 3) points through a 4x4, possibly projective, matrix with the
+    perspective division (the shadow projection of Angel & Shreiner 4.10).
+    A point with w <= 0 (at or beyond the light) casts no shadow on the plane;
+    it is an error naming it."""
+    h = np.concatenate([positions, np.ones((positions.shape[0], 1))], axis=1) @ matrix.T
+    if h.shape[0] and not np.all(h[:, 3] > 0):
+        k = int(np.flatnonzero(~(h[:, 3] > 0))[0])
+        raise InputError("shadows", f"vertex {k} of a shadow caster is not between the light and the plane")
+    return h[:, :3] / h[:, 3:4]
+
+
+def check_mesh(mesh, where: str = "mesh") -> None:
+    """Refuse a mesh whose arrays disagree: positions not finite (V, 3),
+    indices outside [0, V), per-vertex arrays of the wrong length."""
+    pos = np.asarray(mesh.positions)
+    if pos.ndim != 2 or pos.shape[1] != 3 or not np.all(np.isfinite(pos)):
+        raise InputError(f"{where}.positions", f"must be finite (V, 3), got shape {pos.shape}")
+    v = pos.shape[0]
+    for name, width in (("triangles", 3), ("lines", 2), ("points", None)):
+        idx = np.asarray(getattr(mesh, name))
+        if idx.size == 0:
+            continue
+        if idx.dtype.kind not in "iu" or (width and (idx.ndim != 2 or idx.shape[1] != width)):
+            raise InputError(f"{where}.{name}", f"must be integer indices of shape (N, {width or ''}), "
+                             f"got {idx.dtype} {idx.shape}")
+        if idx.min() < 0 or idx.max() >= v:
+            raise InputError(f"{where}.{name}", f"indices must lie in [0, {v}), got {idx.min()}..{idx.max()}")
+    for name, width in (("normals", 3), ("colours", 3), ("uv", 2)):
+        a = getattr(mesh, name)
+        if a is not None and np.asarray(a).shape != (v, width):
+            raise InputError(f"{where}.{name}", f"must have shape ({v}, {width}), got {np.asarray(a).shape}")
 
 
 def _unlit_colours(obj: Object) -> np.ndarray:
@@ -120,6 +179,26 @@ class _Item:
     model: np.ndarray
     material: int
     constant: np.ndarray | None  # shadow colour, drawn unlit
+    positions: np.ndarray | None = None  # object-space positions when not the mesh's (shadows)
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.obj.mesh.positions if self.positions is None else self.positions
+
+    def vertex_colours(self) -> np.ndarray | None:
+        """The colours that replace ambient and diffuse (colour material), if any."""
+        m = self.obj.mesh
+        if self.constant is None and m.colours is not None and self.obj.material.use_vertex_colours:
+            return np.asarray(m.colours, dtype=np.float64)
+        return None
+
+
+def colour_materials(materials: Materials, index: np.ndarray, colours: np.ndarray) -> Materials:
+    """One material per row: row n is ``materials[index[n]]`` with its ambient
+    and diffuse replaced by ``colours[n]`` (glColorMaterial's
+    GL_AMBIENT_AND_DIFFUSE)."""
+    c = np.ascontiguousarray(colours, dtype=np.float64)
+    return Materials(c, c, materials.specular[index], materials.emissive[index], materials.shininess[index])
 
 
 class Renderer:
@@ -138,6 +217,8 @@ class Renderer:
         self.plan: Plan = make_plan(scene, use, size, registry)
         self.impl = {s: v.implementation() for s, v in self.plan.variants.items()}
         self._normals: dict[int, np.ndarray] = {}
+        for n, o in enumerate(scene.objects):
+            check_mesh(o.mesh, f"objects[{n}] ({o.name})")
 
     # -- per-frame geometry -------------------------------------------------------
     def _items(self, frame: int) -> list[_Item]:
@@ -154,8 +235,11 @@ class Renderer:
         for s in sc.shadows:
             for it in base:
                 if it.obj.casts_shadow:
-                    items.append(_Item(it.obj, np.asarray(s.matrix, dtype=np.float64) @ it.model, it.material,
-                                       np.asarray(s.colour, dtype=np.float64)))
+                    # The shadow matrix is projective for a point light: apply it (with the division)
+                    # to the caster's world positions; the shadow is drawn unlit with no model matrix.
+                    world = shadow_points(np.asarray(s.matrix, dtype=np.float64) @ it.model, it.obj.mesh.positions)
+                    items.append(_Item(it.obj, np.eye(4), it.material, np.asarray(s.colour, dtype=np.float64),
+                                       world))
         return items
 
     def _normals_of(self, obj: Object) -> np.ndarray:
@@ -194,7 +278,7 @@ class Renderer:
             shade_impl = _ReferenceLighting()
         view, proj = sc.camera.view, sc.camera.projection
 
-        chunks, src_const, src_colour, src_material, src_item = [], [], [], [], []
+        chunks, src_const, src_colour, src_material, src_item, src_vcol = [], [], [], [], [], []
         items = self._items(frame)
         tv = tl = 0.0
         for n_item, it in enumerate(items):
@@ -204,8 +288,10 @@ class Renderer:
                 continue
             mv = view @ it.model
             need_n = frequency in ("vertex", "fragment") and it.constant is None
+            vcol = it.vertex_colours() if p.lit else None
+            nv = len(it.points)
             a = clock()
-            out = vertex_stage.transform(impl["vertex"], m.positions, mv, proj,
+            out = vertex_stage.transform(impl["vertex"], it.points, mv, proj,
                                          self._normals_of(it.obj) if need_n else None)
             tv += clock() - a
             nt = len(tris)
@@ -220,18 +306,22 @@ class Renderer:
                 fn = np.cross(e[:, 1] - e[:, 0], e[:, 2] - e[:, 0])
                 ln = np.linalg.norm(fn, axis=1)
                 fn[ln == 0] = (0.0, 0.0, 1.0)  # zero-area faces cover nothing; any normal will do
+                mats, idx = materials, np.full(nt, it.material, np.int64)
+                if vcol is not None:  # colour material: the colour at the centroid
+                    mats, idx = colour_materials(materials, idx, vcol[tris].mean(axis=1)), np.arange(nt)
                 colour = shade_stage.light(shade_impl, e.mean(axis=1), fn / np.linalg.norm(fn, axis=1)[:, None],
-                                           np.full(nt, it.material, np.int64), materials, lights, p.reflection)
+                                           idx, mats, lights, p.reflection)
             elif frequency == "unlit" and "colour" not in dict(attributes):
-                colour[:] = _unlit_colours(it.obj)[0] if len(m.positions) else 0.0
-            attrs = np.zeros((len(m.positions), k_attr))
+                colour[:] = _unlit_colours(it.obj)[0] if nv else 0.0
+            attrs = np.zeros((nv, k_attr))
             if "colour" in dict(attributes):
                 if it.constant is not None:
-                    vc = np.broadcast_to(it.constant, (len(m.positions), 3))
+                    vc = np.broadcast_to(it.constant, (nv, 3))
                 elif frequency == "vertex":
-                    vc = shade_stage.light(shade_impl, out.eye, out.normals,
-                                           np.full(len(m.positions), it.material, np.int64),
-                                           materials, lights, p.reflection)
+                    mats, idx = materials, np.full(nv, it.material, np.int64)
+                    if vcol is not None:
+                        mats, idx = colour_materials(materials, idx, vcol), np.arange(nv)
+                    vc = shade_stage.light(shade_impl, out.eye, out.normals, idx, mats, lights, p.reflection)
                 else:
                     vc = _unlit_colours(it.obj)
                 attrs[:, _slice(attributes, "colour")] = vc
@@ -240,10 +330,11 @@ class Renderer:
                 if out.normals is not None:
                     attrs[:, _slice(attributes, "normal")] = out.normals
             tl += clock() - a
-            chunks.append((out.clip[tris], attrs[tris]))
+            chunks.append(_assemble(out.clip, attrs, tris))
             src_const.append(np.full(nt, const))
             src_colour.append(colour)
             src_material.append(np.full(nt, it.material, np.int64))
+            src_vcol.append(np.full(nt, vcol is not None and frequency == "fragment"))
             src_item.append(np.full(nt, n_item, np.int64))
         t["vertex"] = tv
         t["lighting (per vertex / polygon)"] = tl
@@ -257,7 +348,11 @@ class Renderer:
         src_colour = np.concatenate(src_colour) if src_colour else np.zeros((0, 3))
         src_material = np.concatenate(src_material) if src_material else np.zeros(0, np.int64)
         src_item = np.concatenate(src_item) if src_item else np.zeros(0, np.int64)
-        ct = ClipTriangles.from_arrays(xyzw, attrs)
+        src_vcol = np.concatenate(src_vcol) if src_vcol else np.zeros(0, bool)
+        if not np.all(np.isfinite(xyzw)):
+            raise InputError("clip coordinates", "a vertex's clip coordinates are not finite "
+                             "(a position or matrix entry too large)")
+        ct = ClipTriangles(xyzw, attrs, np.arange(xyzw.shape[0], dtype=np.int64))
         t["assembly"] = clock() - a
 
         a = clock()
@@ -265,10 +360,7 @@ class Renderer:
         clipped = clip3_stage.clip(impl["tri_clip"], ct, GuardBand.for_viewport(vw, vh))
         t["tri_clip"] = clock() - a
         a = clock()
-        wt = to_window(clipped, p.viewport)
-        from ..stages.raster import cull
-
-        wt = cull(wt, p.cull)
+        wt = to_window(clipped, p.viewport, p.cull)
         t["divide+viewport+cull"] = clock() - a
         a = clock()
         if p.depth is not None or not getattr(impl["hsr"], "needs_depth_buffer", True):
@@ -281,44 +373,59 @@ class Renderer:
         a = clock()
         colour = np.empty((p.height, p.width, 3))
         colour[:] = np.asarray(sc.background, dtype=np.float64)
-        flat_idx = np.flatnonzero(vis.tri.ravel() >= 0)
-        tri = vis.tri.ravel()[flat_idx]
-        src = shown.source[tri]
-        b = vis.b.reshape(-1, 3)[flat_idx]
-        is_const = src_const[src] if src.size else np.zeros(0, bool)
-        out_c = np.empty((flat_idx.size, 3))
-        if is_const.any():
-            out_c[is_const] = src_colour[src[is_const]]
-        var = ~is_const
-        if var.any():
-            if frequency in ("vertex", "unlit"):
-                out_c[var] = interp_stage.interpolate_indexed(
-                    impl["interp"], tri[var], b[var], shown.inv_w, shown.attrs[:, :, _slice(attributes, "colour")])
-            else:  # fragment
+        any_const = bool(src_const.any())
+        if frequency in ("vertex", "unlit") and not src_const.all():
+            # The fast path: interpolate straight from the visibility buffer.
+            cs = _slice(attributes, "colour")
+            interp_stage.interpolate_visible(impl["interp"], vis.tri, vis.b, shown.inv_w,
+                                             shown.attrs[:, :, cs], colour)
+        flat_idx = tri = src = None
+        if any_const or frequency == "fragment":
+            flat_idx = np.flatnonzero(vis.tri.ravel() >= 0)
+            tri = vis.tri.ravel()[flat_idx]
+            src = shown.source[tri]
+            is_const = src_const[src] if src.size else np.zeros(0, bool)
+            cflat = colour.reshape(-1, 3)
+            if is_const.any():
+                cflat[flat_idx[is_const]] = src_colour[src[is_const]]
+            var = ~is_const
+            if frequency == "fragment" and var.any():
+                b = vis.b.reshape(-1, 3)[flat_idx[var]]
                 eye_n = interp_stage.interpolate_indexed(
-                    impl["interp"], tri[var], b[var], shown.inv_w,
+                    impl["interp"], tri[var], b, shown.inv_w,
                     shown.attrs[:, :, _slice(attributes, "eye").start:_slice(attributes, "normal").stop])
                 pts, nrm = eye_n[:, :3], eye_n[:, 3:6]
                 if exact_shading:
                     nrm = self._exact_normals(pts, nrm, src_item[src[var]], items)
-                ln = np.linalg.norm(nrm, axis=1, keepdims=True)
-                nrm = np.divide(nrm, ln, out=np.zeros_like(nrm), where=ln > 0)
-                out_c[var] = shade_stage.light(shade_impl, pts, nrm, src_material[src[var]], materials, lights,
-                                               p.reflection)
-        colour.reshape(-1, 3)[flat_idx] = out_c
+                # An interpolated normal can vanish (opposite vertex normals): face the eye there.
+                ln = np.linalg.norm(nrm, axis=1)
+                bad = ~(ln > 0)
+                if bad.any():
+                    nrm[bad] = -pts[bad]
+                    nrm[bad & ~(np.linalg.norm(pts, axis=1) > 0)] = (0.0, 0.0, 1.0)
+                mats, idx = materials, src_material[src[var]]
+                if src_vcol.any():  # colour material at the pixels of objects with vertex colours
+                    vc = interp_stage.interpolate_indexed(impl["interp"], tri[var], b, shown.inv_w,
+                                                          shown.attrs[:, :, _slice(attributes, "colour")])
+                    use = src_vcol[src[var]]
+                    base = materials.diffuse[idx]
+                    mats = colour_materials(materials, idx, np.where(use[:, None], vc, base))
+                    mats = Materials(np.where(use[:, None], vc, materials.ambient[idx]), mats.diffuse,
+                                     mats.specular, mats.emissive, mats.shininess)
+                    idx = np.arange(idx.size)
+                cflat[flat_idx[var]] = shade_stage.light(shade_impl, pts, nrm, idx, mats, lights, p.reflection)
         t["interp+shade"] = clock() - a
 
         a = clock()
-        source = np.full((p.height, p.width), -1, np.int64)
-        source.reshape(-1)[flat_idx] = src
+        overlay = None
         if p.has_lines or p.has_points:
-            self._lines_and_points(items, vis, colour, source)
+            overlay = np.zeros((p.height, p.width), bool)
+            self._lines_and_points(items, vis, colour, overlay)
         image = to_image(colour)
         t["lines+frame buffer"] = clock() - a
         t["total"] = clock() - t0
-        return Frame(colour, image, vis, shown, source, t,
-                     dict(triangles=int(ct.n), clipped=int(clipped.n), rasterized=int(wt.n),
-                          pixels=int(flat_idx.size)))
+        return Frame(colour, image, vis, shown, overlay, t,
+                     dict(triangles=int(ct.n), clipped=int(clipped.n), rasterized=int(wt.n)))
 
     def _exact_normals(self, pts, nrm, item_ids, items):
         """Replace interpolated normals by the exact ones of analytic
@@ -340,7 +447,7 @@ class Renderer:
         return nrm
 
     # -- lines and points -------------------------------------------------------------
-    def _lines_and_points(self, items, vis: Visibility, colour: np.ndarray, source: np.ndarray) -> None:
+    def _lines_and_points(self, items, vis: Visibility, colour: np.ndarray, overlay: np.ndarray) -> None:
         p, impl = self.plan, self.impl
         sc = p.scene
         view, proj = sc.camera.view, sc.camera.projection
@@ -348,11 +455,11 @@ class Renderer:
         pts, pts_c, pts_size = [], [], []
         for it in items:
             m = it.obj.mesh
-            if not len(m.positions):
+            if not len(it.points):
                 continue
             mv = view @ it.model
-            out = vertex_stage.transform(impl["vertex"], m.positions, mv, proj)
-            vc = _unlit_colours(it.obj) if it.constant is None else np.broadcast_to(it.constant, (len(m.positions), 3))
+            out = vertex_stage.transform(impl["vertex"], it.points, mv, proj)
+            vc = _unlit_colours(it.obj) if it.constant is None else np.broadcast_to(it.constant, (len(it.points), 3))
             edges = [np.asarray(m.lines, dtype=np.int64).reshape(-1, 2)]
             tris = np.asarray(m.triangles, dtype=np.int64).reshape(-1, 3)
             if it.obj.polygon_mode == "line" and len(tris):
@@ -396,7 +503,7 @@ class Renderer:
                 step = np.where(d[k], fr.i - segs.i0[k], fr.j - segs.j0[k]).astype(np.float64)
                 tt = np.divide(step, span, out=np.zeros_like(step), where=span != 0)
                 z = w0[k, 2] + tt * (w1[k, 2] - w0[k, 2]) - SILHOUETTE_BIAS
-                _write(fr.i, fr.j, z, cs[acc][k], p, zbuf, code, colour, source)
+                _write(fr.i, fr.j, z, cs[acc][k], p, zbuf, code, colour, overlay)
         if pts:
             cp, cc, cs = np.concatenate(pts), np.concatenate(pts_c), np.concatenate(pts_size)
             x, y, z, w = cp.T
@@ -418,10 +525,10 @@ class Renderer:
                         ii.append(ci[ok]), jj.append(cj[ok]), zz.append(win[sel, 2][ok]), col.append(cc[sel][ok])
             if ii:
                 _write(np.concatenate(ii), np.concatenate(jj), np.concatenate(zz), np.concatenate(col), p, zbuf,
-                       code, colour, source)
+                       code, colour, overlay)
 
 
-def _write(i, j, z, c, p: Plan, zbuf, code, colour, source) -> None:
+def _write(i, j, z, c, p: Plan, zbuf, code, colour, overlay) -> None:
     """Write fragments in order: scissored, depth-tested against ``zbuf``
     (quantised, less) and written into it when there is one, else the last
     write wins.  Vectorised: the sequential less-test keeps, per pixel, the
@@ -443,7 +550,18 @@ def _write(i, j, z, c, p: Plan, zbuf, code, colour, source) -> None:
         k = order[first]
         zbuf.ravel()[pix[k]] = zq[k]
     colour.reshape(-1, 3)[pix[k]] = c[k]
-    source.ravel()[pix[k]] = -2
+    overlay.ravel()[pix[k]] = True
+
+
+def _assemble(clip, attrs, tris):
+    """(T, 3, 4) clip coordinates and (T, 3, K) attributes of indexed triangles."""
+    from ._kernels import assemble
+
+    t = tris.shape[0]
+    xyzw, at = np.empty((t, 3, 4)), np.empty((t, 3, attrs.shape[1]))
+    if t:
+        assemble(np.ascontiguousarray(clip), np.ascontiguousarray(attrs), np.ascontiguousarray(tris), xyzw, at)
+    return xyzw, at
 
 
 def _slice(attributes, name) -> slice:
@@ -468,18 +586,38 @@ def _ndc_to_window(clip: np.ndarray, viewport) -> np.ndarray:
     return out
 
 
-def to_window(tris: ClipTriangles, viewport) -> WindowTriangles:
+def to_window(tris: ClipTriangles, viewport, cull_mode: str = "off") -> WindowTriangles:
     """Perspective division and viewport transform of clipped triangles
     (OpenGL 4.6 13.8): x_w = x0 + (x/w + 1) vw / 2, likewise y, z_w =
-    (z/w + 1) / 2; inv_w = 1 / w.  Vertices with w <= 0 cannot reach here
-    (clipping removed them); if one does, it is an error naming it."""
-    xyzw = tris.xyzw.reshape(-1, 4)
-    w = xyzw[:, 3]
+    (z/w + 1) / 2; inv_w = 1 / w; then culling by window-space orientation
+    (:func:`workbench.stages.raster.cull`, computed in the same pass).
+    Vertices with w <= 0 cannot reach here (clipping removed them); if one
+    does, it is an error naming the clipper."""
+    from ..stages.raster import CULL_MODES, SUBPIXEL_SCALE
+    from ._kernels import compact, window_orientation
+
+    if cull_mode not in CULL_MODES:
+        raise InputError("cull", f"unknown mode {cull_mode!r}; choose one of {', '.join(CULL_MODES)}")
+    w = tris.xyzw[:, :, 3]
     if w.size and not np.all(w > 0):
         raise InputError("tri_clip output", "a clipped vertex has w <= 0: the clipper let it through")
-    win = _ndc_to_window(xyzw, viewport).reshape(-1, 3, 3)
-    return WindowTriangles(np.ascontiguousarray(win[:, :, :2]), np.ascontiguousarray(win[:, :, 2]),
-                           (1.0 / w).reshape(-1, 3), tris.source, tris.attrs)
+    m = tris.n
+    xy, z, inv_w = np.empty((m, 3, 2)), np.empty((m, 3)), np.empty((m, 3))
+    sign = np.zeros(m, np.int8)
+    if m:
+        x0, y0, vw, vh = (float(v) for v in viewport)
+        window_orientation(np.ascontiguousarray(tris.xyzw), x0, y0, vw / 2.0, vh / 2.0, float(SUBPIXEL_SCALE),
+                           xy, z, inv_w, sign)
+    if cull_mode == "off":
+        return WindowTriangles(xy, z, inv_w, tris.source, tris.attrs)
+    index = np.flatnonzero(sign > 0 if cull_mode == "back" else sign < 0)
+    n, k = index.size, tris.attrs.shape[2]
+    out = WindowTriangles(np.empty((n, 3, 2)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int64),
+                          np.empty((n, 3, k)))
+    if n:
+        compact(index, xy, z, inv_w, np.ascontiguousarray(tris.source), np.ascontiguousarray(tris.attrs),
+                out.xy, out.z, out.inv_w, out.source, out.attrs)
+    return out
 
 
 def _painter(impl, wt: WindowTriangles, p: Plan):

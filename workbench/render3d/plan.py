@@ -162,12 +162,15 @@ def plan(scene: Scene, use: dict[str, str] | None = None, size: tuple[int, int] 
     if not lit:
         notes.append("no lights: the shade stage is skipped; colours are the vertex colours or the "
                      "material's diffuse + emissive, interpolated")
-    has_vertex_colours = any(o.mesh.colours is not None for o in scene.objects)
+    has_vertex_colours = any(o.mesh.colours is not None and o.material.use_vertex_colours
+                             for o in scene.objects)
     attributes: list[tuple[str, int]] = []
     if frequency == "vertex" or (frequency == "unlit" and has_vertex_colours):
         attributes.append(("colour", 3))
     elif frequency == "fragment":
         attributes += [("eye", 3), ("normal", 3)]
+        if has_vertex_colours:  # colour material: interpolated, it replaces ambient and diffuse
+            attributes.append(("colour", 3))
     needs_normals = frequency in ("vertex", "fragment")
 
     hsr_impl = variants["hsr"].implementation()

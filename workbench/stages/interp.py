@@ -13,7 +13,10 @@ Protocol: ``weights(b (P, 3), inv_w (P, 3)) -> (P, 3)`` and
 ``interpolate(b, inv_w, attrs (P, 3, K)) -> (P, K)``; optionally the
 gather-free fast path ``interpolate_indexed(tri (P,), b (P, 3), inv_w
 (M, 3), attrs (M, 3, K)) -> (P, K)`` for pixels showing triangle ``tri[p]``
-of a batch (:func:`interpolate_indexed` falls back to gathering).  Both are exact
+of a batch (:func:`interpolate_indexed` falls back to gathering), and
+``interpolate_visible(tri (H, W), b (H, W, 3), inv_w (M, 3), attrs (M, 3,
+K), out (H, W, K))`` writing every pixel with ``tri >= 0`` and leaving the
+others (:func:`interpolate_visible` falls back to the indexed path).  Both are exact
 functions of their inputs; backends agree within 1e-12 relative.
 Degenerate input: P = 0 gives empty arrays; inv_w must be > 0 (clipping
 guarantees it).
@@ -73,3 +76,20 @@ def interpolate_indexed(impl, tri, b, inv_w, attrs) -> np.ndarray:
         return fast(tri, np.ascontiguousarray(b, dtype=np.float64), np.ascontiguousarray(inv_w, dtype=np.float64),
                     np.ascontiguousarray(attrs, dtype=np.float64))
     return interpolate(impl, b, inv_w[tri], attrs[tri])
+
+
+def interpolate_visible(impl, tri2d, b2d, inv_w, attrs, out) -> None:
+    """Write into ``out`` (H, W, K) the attributes of every pixel showing a
+    triangle (``tri2d >= 0``, a :class:`~workbench.stages.raster.Visibility`'s
+    ``tri`` and ``b``); other pixels are left as they are."""
+    if out.shape[:2] != tri2d.shape or out.shape[2] != attrs.shape[2] or b2d.shape != tri2d.shape + (3,):
+        raise InputError("out", f"shapes disagree: tri {tri2d.shape}, b {b2d.shape}, attrs {attrs.shape}, "
+                         f"out {out.shape}")
+    fast = getattr(impl, "interpolate_visible", None)
+    if fast is not None:
+        fast(tri2d, b2d, np.ascontiguousarray(inv_w, dtype=np.float64),
+             np.ascontiguousarray(attrs, dtype=np.float64), out)
+        return
+    flat = np.flatnonzero(tri2d.ravel() >= 0)
+    vals = interpolate_indexed(impl, tri2d.ravel()[flat], b2d.reshape(-1, 3)[flat], inv_w, attrs)
+    out.reshape(-1, out.shape[2])[flat] = vals

@@ -37,8 +37,8 @@ Protocol (``Variant.load()`` returns it):
 materials: Materials, lights: Lights, reflection: str) -> colours (N, 3)``
     ``reflection`` is ``"phong"`` or ``"blinn"``.  A variant may post-process
     (toon shading quantises the diffuse and specular terms).  The boundary
-    :func:`light` refuses non-finite points and normalises the normals (a
-    zero-length one is an error).
+    :func:`light` refuses non-finite points and zero-length or non-finite
+    normals; each variant normalises the normals it is given.
 
 Optional attributes: ``tolerance`` (float, the largest |difference| per
 channel from ``reference_lighting``, relative to max(1, |value|)),
@@ -259,7 +259,11 @@ def light(impl, points, normals, material, materials: Materials, lights: Lights,
         return np.zeros((0, 3))
     if not np.all(np.isfinite(points)):
         raise InputError("points", "must be finite")
-    normals = unit_normals(normals)
+    length = np.linalg.norm(normals, axis=1)
+    bad = ~(length > 0) | ~np.isfinite(length)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError("normals", f"normal {k} has zero or non-finite length: {normals[k].tolist()}")
     if material.min() < 0 or material.max() >= materials.n:
         raise InputError("material", f"indices must lie in [0, {materials.n})")
     return impl.light(points, normals, material, materials, lights, reflection)

@@ -84,3 +84,19 @@ def check_indexed_path(variant: Variant) -> None:
     got = stage.interpolate_indexed(impl, tri, b, inv_w, attrs)
     want = stage.interpolate(impl, b, inv_w[tri], attrs[tri])
     assert np.array_equal(got, want), f"{variant.id}: interpolate_indexed differs from the gathered path"
+
+
+@contract("interp")
+def check_visible_path(variant: Variant) -> None:
+    impl = variant.implementation()
+    rng = np.random.default_rng(4)
+    inv_w = rng.uniform(0.1, 2, (5, 3))
+    attrs = rng.normal(size=(5, 3, 3))
+    tri = rng.integers(-1, 5, (6, 7))
+    b = rng.dirichlet([1, 1, 1], 42).reshape(6, 7, 3)
+    out = np.full((6, 7, 3), 9.0)
+    stage.interpolate_visible(impl, tri, b, inv_w, attrs, out)
+    on = tri >= 0
+    want = stage.interpolate(impl, b[on], inv_w[tri[on]], attrs[tri[on]])
+    assert np.array_equal(out[on], want), f"{variant.id}: interpolate_visible differs from interpolate"
+    assert np.all(out[~on] == 9.0), f"{variant.id}: interpolate_visible wrote a pixel showing nothing"

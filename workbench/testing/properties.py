@@ -591,3 +591,62 @@ __all__ = [
     "dyadic", "coordinate", "polygon_batch", "make_polygons", "star_shaped", "orthogonal", "images",
     "assert_clip_matches_exact",
 ]
+
+
+# -- 3D stages --------------------------------------------------------------------------------
+def _finite(lo, hi):
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+
+
+@property_check("vertex")
+def vertex_translation_commutes(variant: Variant, hsettings: settings, seed: int | None = None) -> None:
+    """Translating the model-view by a adds a to every eye position (T(a) M p = M p + a)."""
+    from ..stages import vertex as stage
+
+    def body(pts, a):
+        p = np.array(pts, dtype=np.float64).reshape(-1, 3)
+        mv = np.eye(4)
+        mv[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0]]
+        t = np.eye(4)
+        t[:3, 3] = a
+        impl = variant.implementation()
+        base = stage.transform(impl, p, mv, np.eye(4)).eye
+        moved = stage.transform(impl, p, t @ mv, np.eye(4)).eye
+        assert np.allclose(moved, base + np.asarray(a), rtol=1e-12, atol=1e-9), (moved, base, a)
+
+    falsify("vertex_translation_commutes", body,
+            {"pts": st.lists(_finite(-1e3, 1e3), min_size=3, max_size=30).map(lambda v: v[: len(v) // 3 * 3]),
+             "a": st.tuples(_finite(-1e3, 1e3), _finite(-1e3, 1e3), _finite(-1e3, 1e3))}, hsettings, seed)
+
+
+@property_check("interp")
+def interp_reproduces_vertices_and_constants(variant: Variant, hsettings: settings, seed: int | None = None) -> None:
+    """Weights sum to 1; a constant attribute interpolates to itself at any barycentrics and w."""
+    from ..stages import interp as stage
+
+    def body(b, inv_w, c):
+        bb = np.array([b], dtype=np.float64)
+        if not bb.sum() > 0:
+            return
+        bb /= bb.sum()
+        iw = np.array([inv_w], dtype=np.float64)
+        impl = variant.implementation()
+        lam = stage.weights(impl, bb, iw)
+        assert abs(lam.sum() - 1) < 1e-12, lam
+        got = stage.interpolate(impl, bb, iw, np.full((1, 3, 1), c))[0, 0]
+        assert abs(got - c) <= 1e-12 * max(1.0, abs(c)), (got, c)
+
+    w = st.floats(1e-6, 1e6, allow_nan=False)
+    falsify("interp_reproduces_vertices_and_constants", body,
+            {"b": st.tuples(*[st.floats(0, 1, allow_nan=False)] * 3), "inv_w": st.tuples(w, w, w),
+             "c": _finite(-1e6, 1e6)}, hsettings, seed)
+
+
+def _register_3d_properties() -> None:
+    """Properties written beside their stages' contract checks."""
+    from .shade import shade_matches_reference
+
+    property_check("shade")(shade_matches_reference)
+
+
+_register_3d_properties()

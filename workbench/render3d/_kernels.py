@@ -1,0 +1,90 @@
+"""Numba kernels of the pipeline's own glue (not stage variants): the
+window transform fused with culling, and the frame buffer's conversion to
+8 bits.  Each does in one parallel pass over memory what the readable NumPy
+in :mod:`.pipeline` does in several; both are tested equal
+(tests/test_render3d.py).  Compiled on first use and cached on disk."""
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def to_image(colour, out):
+    """out[j, i, c] = rint(clamp(colour, 0, 1) * 255) as uint8."""
+    h, w, c = colour.shape
+    for j in numba.prange(h):
+        for i in range(w):
+            for k in range(c):
+                v = colour[j, i, k]
+                if v < 0.0:
+                    v = 0.0
+                elif v > 1.0:
+                    v = 1.0
+                out[j, i, k] = np.uint8(np.rint(v * 255.0))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def window_transform(xyzw, x0, y0, hw, hh, xy, z, inv_w):
+    """Perspective division and viewport transform of (M, 3, 4) clip
+    vertices, the same expressions as the NumPy path."""
+    for t in numba.prange(xyzw.shape[0]):
+        for k in range(3):
+            w = xyzw[t, k, 3]
+            xy[t, k, 0] = x0 + (xyzw[t, k, 0] / w + 1.0) * hw
+            xy[t, k, 1] = y0 + (xyzw[t, k, 1] / w + 1.0) * hh
+            z[t, k] = (xyzw[t, k, 2] / w + 1.0) / 2.0
+            inv_w[t, k] = 1.0 / w
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def assemble(clip, attrs, tris, xyzw_out, attrs_out):
+    """Primitive assembly: gather the clip coordinates and attributes of
+    each indexed triangle's three vertices."""
+    k = attrs.shape[1]
+    for t in numba.prange(tris.shape[0]):
+        for c in range(3):
+            v = tris[t, c]
+            for r in range(4):
+                xyzw_out[t, c, r] = clip[v, r]
+            for a in range(k):
+                attrs_out[t, c, a] = attrs[v, a]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def window_orientation(xyzw, x0, y0, hw, hh, scale, xy, z, inv_w, area_sign):
+    """The window transform of :func:`window_transform` fused with the sign
+    of each triangle's snapped signed area (+1 counter-clockwise, -1
+    clockwise, 0 degenerate), computed exactly as
+    :func:`workbench.stages.raster.signed_area2` does (rint to the
+    fixed-point grid, int64 cross product)."""
+    for t in numba.prange(xyzw.shape[0]):
+        for k in range(3):
+            w = xyzw[t, k, 3]
+            xy[t, k, 0] = x0 + (xyzw[t, k, 0] / w + 1.0) * hw
+            xy[t, k, 1] = y0 + (xyzw[t, k, 1] / w + 1.0) * hh
+            z[t, k] = (xyzw[t, k, 2] / w + 1.0) / 2.0
+            inv_w[t, k] = 1.0 / w
+        ax = np.int64(np.rint(xy[t, 0, 0] * scale))
+        ay = np.int64(np.rint(xy[t, 0, 1] * scale))
+        bx = np.int64(np.rint(xy[t, 1, 0] * scale)) - ax
+        by = np.int64(np.rint(xy[t, 1, 1] * scale)) - ay
+        cx = np.int64(np.rint(xy[t, 2, 0] * scale)) - ax
+        cy = np.int64(np.rint(xy[t, 2, 1] * scale)) - ay
+        a2 = bx * cy - by * cx
+        area_sign[t] = 1 if a2 > 0 else (-1 if a2 < 0 else 0)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def compact(index, xy, z, inv_w, source, attrs, xy_o, z_o, inv_w_o, source_o, attrs_o):
+    """Gather the rows ``index`` of a window-triangle batch."""
+    k = attrs.shape[2]
+    for n in numba.prange(index.shape[0]):
+        t = index[n]
+        source_o[n] = source[t]
+        for c in range(3):
+            xy_o[n, c, 0] = xy[t, c, 0]
+            xy_o[n, c, 1] = xy[t, c, 1]
+            z_o[n, c] = z[t, c]
+            inv_w_o[n, c] = inv_w[t, c]
+            for a in range(k):
+                attrs_o[n, c, a] = attrs[t, c, a]
