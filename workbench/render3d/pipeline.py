@@ -403,6 +403,8 @@ class Renderer:
                 if bad.any():
                     nrm[bad] = -pts[bad]
                     nrm[bad & ~(np.linalg.norm(pts, axis=1) > 0)] = (0.0, 0.0, 1.0)
+                    ln = np.linalg.norm(nrm, axis=1)
+                nrm /= ln[:, None]  # renormalised (Phong shading, 5.6.3)
                 mats, idx = materials, src_material[src[var]]
                 if src_vcol.any():  # colour material at the pixels of objects with vertex colours
                     vc = interp_stage.interpolate_indexed(impl["interp"], tri[var], b, shown.inv_w,
