@@ -21,6 +21,7 @@ SCORERS = {
     "triangulate": ("workbench.exact.triangulate", "score"),
     "region_fill": ("workbench.exact.region_fill", "score"),
     "shade": ("workbench.exact.shade", "score"),
+    "tri_clip": ("workbench.exact.tri_clip", "score"),
 }
 
 

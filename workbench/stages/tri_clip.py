@@ -106,6 +106,14 @@ class GuardBand:
     gx: float
     gy: float
 
+    def __post_init__(self):
+        for name in ("gx", "gy"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(v) or v < 1:
+                raise InputError("guard", f"{name} must be a finite number >= 1, got {v!r}")
+            object.__setattr__(self, name, float(v))
+
     @classmethod
     def for_viewport(cls, width: float, height: float, margin: float = 0.5) -> "GuardBand":
         """The widest band whose window coordinates stay within

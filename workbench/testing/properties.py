@@ -650,3 +650,24 @@ def _register_3d_properties() -> None:
 
 
 _register_3d_properties()
+
+
+@property_check("tri_clip")
+def tri_clip_output_inside(variant: Variant, hsettings: settings, seed: int | None = None) -> None:
+    """Every output vertex lies in the closed clip volume (guard-band variants: the band) with w > 0,
+    pieces keep their source order (random triangles around the volume, w of either sign)."""
+    from ..stages import tri_clip as stage
+
+    guard = stage.GuardBand(4.0, 4.0)
+
+    def body(coords):
+        xyzw = np.array(coords, dtype=np.float64).reshape(-1, 3, 4)
+        out = stage.clip(variant.implementation(), stage.ClipTriangles.from_arrays(xyzw), guard)
+        band = guard if "guard_band" in variant.tags else None
+        assert np.all(stage.in_clip_volume(out.xyzw, band, tol=1e-12)), out.xyzw
+        assert np.all(out.xyzw[:, :, 3] > 0), out.xyzw
+        assert np.all(np.diff(out.source) >= 0), out.source
+
+    falsify("tri_clip_output_inside", body,
+            {"coords": st.integers(0, 6).flatmap(lambda n: st.lists(_finite(-3, 3), min_size=12 * n,
+                                                                      max_size=12 * n))}, hsettings, seed)
