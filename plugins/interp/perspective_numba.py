@@ -3,7 +3,10 @@ for the mathematics): weights and weighted sum fused in one parallel pass
 over the pixels.  Agrees with the reference within 1e-12 relative (summation
 order).  O(P K)."""
 
-from ._kernels_numba import interpolate_visible, run_interpolate, run_interpolate_indexed, run_weights
+import numpy as np
+
+from ._kernels_numba import (interpolate_pixels_edges, interpolate_visible, interpolate_visible_edges,
+                             run_interpolate, run_interpolate_indexed, run_weights)
 
 
 class Numba:
@@ -19,3 +22,13 @@ class Numba:
     def interpolate_visible(self, tri, b, inv_w, attrs, out):
         if tri.size:
             interpolate_visible(tri, b, inv_w, attrs, True, out)
+
+    def interpolate_visible_edges(self, tri, S, rs, inv_w, attrs, out):
+        if tri.size:
+            interpolate_visible_edges(tri, S, rs, inv_w, attrs, True, out)
+
+    def interpolate_pixels_edges(self, pixels, tri, S, rs, width, inv_w, attrs):
+        out = np.empty((pixels.shape[0], attrs.shape[2]))
+        if pixels.size:
+            interpolate_pixels_edges(pixels, tri, S, rs, width, inv_w, attrs, True, out)
+        return out

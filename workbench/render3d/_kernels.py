@@ -20,7 +20,11 @@ def to_image(colour, out):
                     v = 0.0
                 elif v > 1.0:
                     v = 1.0
-                out[j, i, k] = np.uint8(np.rint(v * 255.0))
+                x = v * 255.0
+                r = np.floor(x + 0.5)  # round half to even, as np.rint (libm's rint is slow here)
+                if r - x == 0.5 and r % 2.0 == 1.0:
+                    r -= 1.0
+                out[j, i, k] = np.uint8(r)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -88,3 +92,65 @@ def compact(index, xy, z, inv_w, source, attrs, xy_o, z_o, inv_w_o, source_o, at
             inv_w_o[n, c] = inv_w[t, c]
             for a in range(k):
                 attrs_o[n, c, a] = attrs[t, c, a]
+
+
+@numba.njit(cache=True, nogil=True)
+def visible_pixels(tri, tri_source, src_const):
+    """The pixels showing a triangle, split by whether their source has a
+    constant colour: (var_pixels, var_tri, var_source, const_pixels,
+    const_source), flat indices j * W + i in raster order.  Two passes over
+    the buffer (count, fill)."""
+    flat = tri.reshape(tri.size)
+    nv = nc = 0
+    for q in range(flat.size):
+        t = flat[q]
+        if t >= 0:
+            if src_const[tri_source[t]]:
+                nc += 1
+            else:
+                nv += 1
+    vp = np.empty(nv, np.int64)
+    vt = np.empty(nv, np.int64)
+    vs = np.empty(nv, np.int64)
+    cp = np.empty(nc, np.int64)
+    cs = np.empty(nc, np.int64)
+    nv = nc = 0
+    for q in range(flat.size):
+        t = flat[q]
+        if t >= 0:
+            s = tri_source[t]
+            if src_const[s]:
+                cp[nc] = q
+                cs[nc] = s
+                nc += 1
+            else:
+                vp[nv] = q
+                vt[nv] = t
+                vs[nv] = s
+                nv += 1
+    return vp, vt, vs, cp, cs
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def renormalise(points, normals):
+    """Normalise interpolated normals in place; one that vanished (opposite
+    vertex normals) faces the eye, -p (or +z at the eye itself)."""
+    for p in numba.prange(normals.shape[0]):
+        x, y, z = normals[p, 0], normals[p, 1], normals[p, 2]
+        n = np.sqrt(x * x + y * y + z * z)
+        if not n > 0.0:
+            x, y, z = -points[p, 0], -points[p, 1], -points[p, 2]
+            n = np.sqrt(x * x + y * y + z * z)
+            if not n > 0.0:
+                x, y, z, n = 0.0, 0.0, 1.0, 1.0
+        normals[p, 0], normals[p, 1], normals[p, 2] = x / n, y / n, z / n
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def scatter_rows(flat_out, pixels, values):
+    """flat_out[pixels[p]] = values[p] (rows of 3)."""
+    for p in numba.prange(pixels.shape[0]):
+        q = pixels[p]
+        flat_out[q, 0] = values[p, 0]
+        flat_out[q, 1] = values[p, 1]
+        flat_out[q, 2] = values[p, 2]

@@ -377,45 +377,33 @@ class Renderer:
         if frequency in ("vertex", "unlit") and not src_const.all():
             # The fast path: interpolate straight from the visibility buffer.
             cs = _slice(attributes, "colour")
-            interp_stage.interpolate_visible(impl["interp"], vis.tri, vis.b, shown.inv_w,
-                                             shown.attrs[:, :, cs], colour)
-        flat_idx = tri = src = None
+            interp_stage.interpolate_visible(impl["interp"], vis, shown.inv_w, shown.attrs[:, :, cs], colour)
         if any_const or frequency == "fragment":
-            flat_idx = np.flatnonzero(vis.tri.ravel() >= 0)
-            tri = vis.tri.ravel()[flat_idx]
-            src = shown.source[tri]
-            is_const = src_const[src] if src.size else np.zeros(0, bool)
+            from ._kernels import renormalise, scatter_rows, visible_pixels
+
+            pix, tri, src, cpix, csrc = visible_pixels(vis.tri, np.ascontiguousarray(shown.source), src_const)
             cflat = colour.reshape(-1, 3)
-            if is_const.any():
-                cflat[flat_idx[is_const]] = src_colour[src[is_const]]
-            var = ~is_const
-            if frequency == "fragment" and var.any():
-                b = vis.b.reshape(-1, 3)[flat_idx[var]]
-                eye_n = interp_stage.interpolate_indexed(
-                    impl["interp"], tri[var], b, shown.inv_w,
-                    shown.attrs[:, :, _slice(attributes, "eye").start:_slice(attributes, "normal").stop])
-                pts, nrm = eye_n[:, :3], eye_n[:, 3:6]
+            if cpix.size:
+                cflat[cpix] = src_colour[csrc]
+            if frequency == "fragment" and pix.size:
+                attr = shown.attrs
+                pts = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
+                                                  attr[:, :, _slice(attributes, "eye")])
+                nrm = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
+                                                  attr[:, :, _slice(attributes, "normal")])
                 if exact_shading:
-                    nrm = self._exact_normals(pts, nrm, src_item[src[var]], items)
-                # An interpolated normal can vanish (opposite vertex normals): face the eye there.
-                ln = np.linalg.norm(nrm, axis=1)
-                bad = ~(ln > 0)
-                if bad.any():
-                    nrm[bad] = -pts[bad]
-                    nrm[bad & ~(np.linalg.norm(pts, axis=1) > 0)] = (0.0, 0.0, 1.0)
-                    ln = np.linalg.norm(nrm, axis=1)
-                nrm /= ln[:, None]  # renormalised (Phong shading, 5.6.3)
-                mats, idx = materials, src_material[src[var]]
+                    nrm = self._exact_normals(pts, nrm, src_item[src], items)
+                renormalise(pts, nrm)  # Phong shading renormalises (5.6.3)
+                mats, idx = materials, src_material[src]
                 if src_vcol.any():  # colour material at the pixels of objects with vertex colours
-                    vc = interp_stage.interpolate_indexed(impl["interp"], tri[var], b, shown.inv_w,
-                                                          shown.attrs[:, :, _slice(attributes, "colour")])
-                    use = src_vcol[src[var]]
-                    base = materials.diffuse[idx]
-                    mats = colour_materials(materials, idx, np.where(use[:, None], vc, base))
-                    mats = Materials(np.where(use[:, None], vc, materials.ambient[idx]), mats.diffuse,
-                                     mats.specular, mats.emissive, mats.shininess)
+                    vc = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
+                                                     attr[:, :, _slice(attributes, "colour")])
+                    use = src_vcol[src][:, None]
+                    mats = Materials(np.where(use, vc, materials.ambient[idx]), np.where(use, vc, materials.diffuse[idx]),
+                                     materials.specular[idx], materials.emissive[idx], materials.shininess[idx])
                     idx = np.arange(idx.size)
-                cflat[flat_idx[var]] = shade_stage.light(shade_impl, pts, nrm, idx, mats, lights, p.reflection)
+                lit = shade_stage.light(shade_impl, pts, nrm, idx, mats, lights, p.reflection)
+                scatter_rows(cflat, pix, np.ascontiguousarray(lit))
         t["interp+shade"] = clock() - a
 
         a = clock()

@@ -16,7 +16,9 @@ gather-free fast path ``interpolate_indexed(tri (P,), b (P, 3), inv_w
 of a batch (:func:`interpolate_indexed` falls back to gathering), and
 ``interpolate_visible(tri (H, W), b (H, W, 3), inv_w (M, 3), attrs (M, 3,
 K), out (H, W, K))`` writing every pixel with ``tri >= 0`` and leaving the
-others (:func:`interpolate_visible` falls back to the indexed path).  Both are exact
+others, and ``interpolate_visible_edges`` that evaluates the barycentrics
+itself (see :func:`interpolate_visible`, which falls back to the indexed
+path).  Both are exact
 functions of their inputs; backends agree within 1e-12 relative.
 Degenerate input: P = 0 gives empty arrays; inv_w must be > 0 (clipping
 guarantees it).
@@ -78,18 +80,51 @@ def interpolate_indexed(impl, tri, b, inv_w, attrs) -> np.ndarray:
     return interpolate(impl, b, inv_w[tri], attrs[tri])
 
 
-def interpolate_visible(impl, tri2d, b2d, inv_w, attrs, out) -> None:
+def interpolate_visible(impl, vis, inv_w, attrs, out) -> None:
     """Write into ``out`` (H, W, K) the attributes of every pixel showing a
-    triangle (``tri2d >= 0``, a :class:`~workbench.stages.raster.Visibility`'s
-    ``tri`` and ``b``); other pixels are left as they are."""
-    if out.shape[:2] != tri2d.shape or out.shape[2] != attrs.shape[2] or b2d.shape != tri2d.shape + (3,):
-        raise InputError("out", f"shapes disagree: tri {tri2d.shape}, b {b2d.shape}, attrs {attrs.shape}, "
+    triangle of the :class:`~workbench.stages.raster.Visibility` ``vis``;
+    other pixels are left as they are.  ``inv_w`` (M, 3) and ``attrs``
+    (M, 3, K) are the rows of the batch ``vis.tri`` indexes.
+
+    Fast paths of an implementation, in order: ``interpolate_visible_edges(tri,
+    S, rs, inv_w, attrs, out)`` when the visibility stores no barycentrics
+    (it evaluates them from :meth:`~workbench.stages.raster.Visibility.edge_setup`,
+    bit-identically), ``interpolate_visible(tri, b, inv_w, attrs, out)``;
+    else the indexed path."""
+    tri2d = vis.tri
+    if out.shape[:2] != tri2d.shape or out.shape[2] != attrs.shape[2] or attrs.shape[0] != inv_w.shape[0]:
+        raise InputError("out", f"shapes disagree: tri {tri2d.shape}, attrs {attrs.shape}, inv_w {inv_w.shape}, "
                          f"out {out.shape}")
+    inv_w = np.ascontiguousarray(inv_w, dtype=np.float64)
+    attrs = np.ascontiguousarray(attrs, dtype=np.float64)
+    edges = getattr(impl, "interpolate_visible_edges", None)
+    if edges is not None and not vis.has_b:
+        s, rs = vis.edge_setup()
+        edges(tri2d, s, rs, inv_w, attrs, out)
+        return
     fast = getattr(impl, "interpolate_visible", None)
     if fast is not None:
-        fast(tri2d, b2d, np.ascontiguousarray(inv_w, dtype=np.float64),
-             np.ascontiguousarray(attrs, dtype=np.float64), out)
+        fast(tri2d, vis.b, inv_w, attrs, out)
         return
     flat = np.flatnonzero(tri2d.ravel() >= 0)
-    vals = interpolate_indexed(impl, tri2d.ravel()[flat], b2d.reshape(-1, 3)[flat], inv_w, attrs)
+    vals = interpolate_indexed(impl, tri2d.ravel()[flat], vis.b.reshape(-1, 3)[flat], inv_w, attrs)
     out.reshape(-1, out.shape[2])[flat] = vals
+
+
+def interpolate_at(impl, vis, pixels, inv_w, attrs) -> np.ndarray:
+    """The attributes (P, K) at the flat pixel indices ``pixels`` (P,)
+    (j * W + i) of pixels showing a triangle of ``vis``.  Uses the
+    implementation's ``interpolate_pixels_edges(pixels, tri, S, rs, width,
+    inv_w, attrs)`` when the visibility stores no barycentrics, else the
+    indexed path; the two agree bit for bit."""
+    tri = vis.tri.ravel()[pixels]
+    if tri.size and tri.min() < 0:
+        raise InputError("pixels", "a pixel shows no triangle")
+    inv_w = np.ascontiguousarray(inv_w, dtype=np.float64)
+    attrs = np.ascontiguousarray(attrs, dtype=np.float64)
+    edges = getattr(impl, "interpolate_pixels_edges", None)
+    if edges is not None and not vis.has_b:
+        s, rs = vis.edge_setup()
+        return edges(np.ascontiguousarray(pixels, dtype=np.int64), np.ascontiguousarray(tri), s, rs,
+                     vis.tri.shape[1], inv_w, attrs)
+    return interpolate_indexed(impl, tri, vis.b.reshape(-1, 3)[pixels], inv_w, attrs)

@@ -316,14 +316,52 @@ class Fragments3D:
         return self
 
 
-@dataclass(frozen=True)
 class Visibility:
-    """What each pixel shows: triangle index (-1: background), its screen
-    barycentrics and its stored depth."""
+    """What each pixel shows: triangle index ``tri`` (-1: background), its
+    screen barycentrics ``b`` and its stored depth ``z``.
 
-    tri: np.ndarray
-    b: np.ndarray
-    z: np.ndarray
+    ``b`` may be left to be computed on first use (pass ``b=None`` and the
+    batch ``tris`` that ``tri`` indexes): the fused resolve then writes only
+    ``tri`` and ``z`` (16 of 40 bytes per pixel), and :meth:`edge_setup`
+    lets a consumer evaluate the barycentrics where it needs them.  Computed
+    barycentrics are bit-identical to the rasterizer's: ``b_k = float(E_k) *
+    (1 / |2A|)`` from the exact integer edge function E_k at the centre.
+    Uncovered pixels have b = 0.
+    """
+
+    __slots__ = ("tri", "_b", "z", "tris", "_setup")
+
+    def __init__(self, tri: np.ndarray, b: np.ndarray | None, z: np.ndarray,
+                 tris: "WindowTriangles | None" = None):
+        if b is None and tris is None:
+            raise InputError("visibility", "without barycentrics it needs the triangle batch to compute them")
+        self.tri, self._b, self.z, self.tris, self._setup = tri, b, z, tris, None
+
+    @property
+    def has_b(self) -> bool:
+        """Whether the barycentrics are stored (else computed on first use)."""
+        return self._b is not None
+
+    @property
+    def b(self) -> np.ndarray:
+        if self._b is None:
+            self._b = barycentrics(self.tri, self.tris)
+        return self._b
+
+    def edge_setup(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per triangle of ``tris``: the snapped vertices int64 (M, 6) (x0, y0,
+        x1, y1, x2, y2 in 1/256 pixel) and ``rs`` float64 (M,) = sign(2A) /
+        |2A| (0 for zero area), so that ``b_k = float(E_k) * rs`` with E_k the
+        counter-clockwise-order edge function of the edge opposite vertex k
+        (p[k+1] -> p[k+2]).  Cached."""
+        if self._setup is None:
+            s = self.tris.snapped().reshape(-1, 6)
+            a2 = (s[:, 2] - s[:, 0]) * (s[:, 5] - s[:, 1]) - (s[:, 3] - s[:, 1]) * (s[:, 4] - s[:, 0])
+            rs = np.zeros(a2.shape[0])
+            nz = a2 != 0
+            rs[nz] = np.sign(a2[nz]) * (1.0 / np.abs(a2[nz]).astype(np.float64))
+            self._setup = (np.ascontiguousarray(s), rs)
+        return self._setup
 
     @classmethod
     def empty(cls, width: int, height: int, clear_depth: float = 1.0) -> "Visibility":
@@ -333,6 +371,32 @@ class Visibility:
     def covered(self) -> np.ndarray:
         """Boolean (H, W) mask of pixels showing a triangle."""
         return self.tri >= 0
+
+    def __repr__(self) -> str:
+        return f"Visibility({self.tri.shape[1]}x{self.tri.shape[0]}, b {'stored' if self.has_b else 'lazy'})"
+
+
+def barycentrics(tri2d: np.ndarray, tris: "WindowTriangles") -> np.ndarray:
+    """Screen barycentrics (H, W, 3) of the centres of the pixels showing
+    triangle ``tri2d[j, i]`` of ``tris`` (zeros elsewhere), exactly as the
+    rasterizer computes them (:meth:`Visibility.edge_setup`).  O(H W)."""
+    out = np.zeros(tri2d.shape + (3,))
+    on = tri2d >= 0
+    if not on.any():
+        return out
+    jj, ii = np.nonzero(on)
+    t = tri2d[jj, ii]
+    vis = Visibility(tri2d, out, tri2d, tris)
+    s, rs = vis.edge_setup()
+    px = ii.astype(np.int64) * SUBPIXEL_SCALE + SUBPIXEL_SCALE // 2
+    py = jj.astype(np.int64) * SUBPIXEL_SCALE + SUBPIXEL_SCALE // 2
+    st = s[t]
+    for k in range(3):  # the edge opposite vertex k runs p[k+1] -> p[k+2]
+        a, b = (k + 1) % 3, (k + 2) % 3
+        ax, ay, bx, by = st[:, 2 * a], st[:, 2 * a + 1], st[:, 2 * b], st[:, 2 * b + 1]
+        e = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+        out[jj, ii, k] = e.astype(np.float64) * rs[t]
+    return out
 
 
 def resolve_fragments(frags: Fragments3D, width: int, height: int,

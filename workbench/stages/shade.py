@@ -259,7 +259,7 @@ def light(impl, points, normals, material, materials: Materials, lights: Lights,
         return np.zeros((0, 3))
     if not np.all(np.isfinite(points)):
         raise InputError("points", "must be finite")
-    length = np.linalg.norm(normals, axis=1)
+    length = np.einsum("pk,pk->p", normals, normals)
     bad = ~(length > 0) | ~np.isfinite(length)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])

@@ -88,15 +88,30 @@ def check_indexed_path(variant: Variant) -> None:
 
 @contract("interp")
 def check_visible_path(variant: Variant) -> None:
+    from ..stages.raster import Scissor, Visibility, WindowTriangles, resolve_fragments, rasterize_reference_free
+
     impl = variant.implementation()
     rng = np.random.default_rng(4)
-    inv_w = rng.uniform(0.1, 2, (5, 3))
-    attrs = rng.normal(size=(5, 3, 3))
-    tri = rng.integers(-1, 5, (6, 7))
-    b = rng.dirichlet([1, 1, 1], 42).reshape(6, 7, 3)
-    out = np.full((6, 7, 3), 9.0)
-    stage.interpolate_visible(impl, tri, b, inv_w, attrs, out)
-    on = tri >= 0
-    want = stage.interpolate(impl, b[on], inv_w[tri[on]], attrs[tri[on]])
-    assert np.array_equal(out[on], want), f"{variant.id}: interpolate_visible differs from interpolate"
-    assert np.all(out[~on] == 9.0), f"{variant.id}: interpolate_visible wrote a pixel showing nothing"
+    xy = rng.uniform(0, 12, (6, 3, 2))
+    tris = WindowTriangles.from_arrays(xy, rng.uniform(0, 1, (6, 3)), rng.uniform(0.2, 2, (6, 3)),
+                                       attrs=rng.normal(size=(6, 3, 3)))
+    vis = resolve_fragments(rasterize_reference_free(tris, Scissor(0, 0, 12, 10)), 12, 10, None)
+    assert (vis.tri >= 0).sum() > 10
+    lazy = Visibility(vis.tri, None, vis.z, tris)
+    on = vis.tri >= 0
+    want = stage.interpolate(impl, lazy.b[on], tris.inv_w[vis.tri[on]], tris.attrs[vis.tri[on]])
+    for v, what in ((vis, "stored barycentrics"), (Visibility(vis.tri, None, vis.z, tris), "lazy barycentrics")):
+        out = np.full((10, 12, 3), 9.0)
+        stage.interpolate_visible(impl, v, tris.inv_w, tris.attrs, out)
+        assert np.allclose(out[on], want, rtol=1e-12, atol=1e-12), f"{variant.id}: interpolate_visible ({what}) " \
+            "differs from interpolate"
+        assert np.all(out[~on] == 9.0), f"{variant.id}: interpolate_visible wrote a pixel showing nothing"
+    out1, out2 = np.zeros((10, 12, 3)), np.zeros((10, 12, 3))
+    stage.interpolate_visible(impl, Visibility(vis.tri, lazy.b, vis.z), tris.inv_w, tris.attrs, out1)
+    stage.interpolate_visible(impl, Visibility(vis.tri, None, vis.z, tris), tris.inv_w, tris.attrs, out2)
+    assert np.array_equal(out1, out2), f"{variant.id}: lazy and stored barycentrics give different bits"
+    pix = np.flatnonzero(on.ravel())[::2]
+    got1 = stage.interpolate_at(impl, Visibility(vis.tri, lazy.b, vis.z), pix, tris.inv_w, tris.attrs)
+    got2 = stage.interpolate_at(impl, Visibility(vis.tri, None, vis.z, tris), pix, tris.inv_w, tris.attrs)
+    assert np.array_equal(got1, got2) and np.array_equal(got1, out1.reshape(-1, 3)[pix]), \
+        f"{variant.id}: interpolate_at differs from interpolate_visible"
