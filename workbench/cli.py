@@ -5,6 +5,8 @@
     workbench draw SCENE.toml -o out.png [--use STAGE=ALGORITHM[@BACKEND] ...] [--explain]
     workbench render SCENE.toml -o out.png [--use STAGE=VARIANT ...] [--size WxH] [--frames N] [--explain]
                                               render a 3D scene (GIF when N > 1)
+    workbench study shading|depth-precision|all [--out DIR]
+                                              a study's figure and table
     workbench demo [--out DIR]                draw the example scenes with every variant
     workbench compare [EXPERIMENT.toml] --out DIR [--workers N | --cluster ADDR]
                                               time and score variants side by side
@@ -226,6 +228,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .render3d.cli import add_parser as add_render_parser
 
     add_render_parser(sub)
+
+    from .studies.cli import add_parser as add_study_parser
+
+    add_study_parser(sub)
 
     from .experiment.cli import add_parser as add_compare_parser
 

@@ -22,6 +22,7 @@ SCORERS = {
     "region_fill": ("workbench.exact.region_fill", "score"),
     "shade": ("workbench.exact.shade", "score"),
     "tri_clip": ("workbench.exact.tri_clip", "score"),
+    "raster": ("workbench.exact.raster", "score"),
 }
 
 

@@ -671,3 +671,28 @@ def tri_clip_output_inside(variant: Variant, hsettings: settings, seed: int | No
     falsify("tri_clip_output_inside", body,
             {"coords": st.integers(0, 6).flatmap(lambda n: st.lists(_finite(-3, 3), min_size=12 * n,
                                                                       max_size=12 * n))}, hsettings, seed)
+
+
+@property_check("raster")
+def raster_matches_exact_coverage(variant: Variant, hsettings: settings, seed: int | None = None) -> None:
+    """Coverage equals the exact crossing rule, each centre once per triangle, on random triangles
+    whose vertices lie on a 1/4-pixel grid (ties on edges and centres are common)."""
+    from ..stages import raster as stage
+    from ..stages.polyfill import Polygons
+    from ..exact.polyfill import exact_mask
+
+    def body(coords):
+        xy = np.array(coords, dtype=np.float64).reshape(-1, 3, 2) / 4.0
+        tris = stage.WindowTriangles.from_arrays(xy)
+        frags = stage.rasterize(variant.implementation(), tris, stage.Scissor.full(12, 10))
+        frags.check(tris, stage.Scissor.full(12, 10))
+        for t in range(tris.n):
+            got = np.zeros((10, 12), bool)
+            sel = frags.tri == t
+            got[frags.j[sel], frags.i[sel]] = True
+            want = exact_mask(Polygons.from_triangles(xy[t:t + 1]), 0, 12, 10)
+            assert np.array_equal(got, want), (t, xy[t].tolist())
+
+    falsify("raster_matches_exact_coverage", body,
+            {"coords": st.integers(0, 4).flatmap(lambda n: st.lists(st.integers(-8, 56), min_size=6 * n,
+                                                                      max_size=6 * n))}, hsettings, seed)

@@ -1,0 +1,41 @@
+"""``workbench study NAME --out DIR``: the small experiments that produce a
+figure and a table.
+
+* ``shading``: flat vs Gouraud vs Phong (and every other shade variant) on a
+  lit sphere against the exact per-fragment reference (RMSE, max error,
+  time), with renders and diff heatmaps.
+* ``depth-precision``: the z-fighting error of each z-buffer precision as the
+  near/far ratio grows from 1e2 to 1e6.
+"""
+
+from __future__ import annotations
+
+import json
+
+STUDIES = {
+    "shading": "workbench.studies.shading",
+    "depth-precision": "workbench.studies.depth_precision",
+}
+
+
+def cmd_study(args) -> int:
+    import importlib
+
+    names = list(STUDIES) if args.name == "all" else [args.name]
+    for name in names:
+        mod = importlib.import_module(STUDIES[name])
+        out = f"{args.out}/{name}"
+        rows = mod.run(out)
+        print(f"{name}: wrote {out}")
+        if args.json:
+            print(json.dumps(rows, indent=2, default=str))
+    return 0
+
+
+def add_parser(sub) -> None:
+    ps = sub.add_parser("study", help="run a study (shading error, depth precision) and write its figure and table",
+                        description=__doc__.split("\n\n", 1)[1])
+    ps.add_argument("name", choices=sorted(STUDIES) + ["all"], help="which study")
+    ps.add_argument("--out", default="reports/studies", help="output folder (default reports/studies)")
+    ps.add_argument("--json", action="store_true", help="also print the table as JSON")
+    ps.set_defaults(func=cmd_study)
