@@ -65,7 +65,8 @@ def test_render(benchmark, scene, raster, threads):
     before = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        r = Renderer(bench_scene(scene), {"raster": raster.id.split("/", 1)[1]})
+        # linear=False: the 8-bit frame buffer only, as `workbench render` does.
+        r = Renderer(bench_scene(scene), {"raster": raster.id.split("/", 1)[1]}, linear=False)
         r.render()  # compile / warm
         benchmark.group = f"render-{scene}-{threads}t"
         benchmark.extra_info.update(threads=threads, chain={k: v.id for k, v in r.plan.variants.items()},

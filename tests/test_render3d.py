@@ -219,3 +219,17 @@ def test_glue_kernels_equal_the_readable_numpy():
         got, want = to_window(tris, vp, mode), cull(plain, mode)
         for name in ("xy", "z", "inv_w", "source", "attrs"):
             assert np.array_equal(getattr(got, name), getattr(want, name)), (mode, name)
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
+def test_the_8_bit_fast_path_gives_the_same_image(shading):
+    from workbench.scene3d.meshes import sphere
+    from workbench.scene3d.model import Shadow
+
+    s = lit_scene(sphere(2, base="octahedron"), shading, size=48, cull="off")
+    for scene in (s, lit_scene(octahedron(), shading, size=40)):
+        a = Renderer(scene).render()
+        b = Renderer(scene, linear=False).render()
+        assert b.colour is None and np.array_equal(a.image, b.image)
+    unlit = Scene(pixel_camera(40, 30), Viewport(40, 30), [Object(flat_quads())], cull="off")
+    assert np.array_equal(Renderer(unlit).render().image, Renderer(unlit, linear=False).render().image)

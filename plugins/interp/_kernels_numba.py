@@ -124,6 +124,47 @@ def interpolate_pixels_edges(pixels, tri, S, rs, width, inv_w, attrs, perspectiv
             out[p, c] = l0 * attrs[t, 0, c] + l1 * attrs[t, 1, c] + l2 * attrs[t, 2, c]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def to_u8(v):
+    """rint(clamp(v, 0, 1) * 255) as workbench.render3d.pipeline.to_image_reference."""
+    if v < 0.0:
+        v = 0.0
+    elif v > 1.0:
+        v = 1.0
+    return np.uint8(np.rint(v * 255.0))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def interpolate_visible_image(tri, S, rs, inv_w, attrs, perspective, background, out):
+    """Every pixel of the 8-bit image ``out`` (H, W, 3): the background where
+    nothing is visible, else the interpolated colour (attrs K = 3) clamped and
+    rounded.  Barycentrics evaluated as in interpolate_visible_edges."""
+    h, w = tri.shape
+    for j in numba.prange(h):
+        py = np.int64(j) * 256 + 128
+        for i in range(w):
+            t = tri[j, i]
+            if t < 0:
+                out[j, i, 0], out[j, i, 1], out[j, i, 2] = background[0], background[1], background[2]
+                continue
+            px = np.int64(i) * 256 + 128
+            x0, y0, x1, y1, x2, y2 = S[t, 0], S[t, 1], S[t, 2], S[t, 3], S[t, 4], S[t, 5]
+            r = rs[t]
+            b0 = np.float64((x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)) * r
+            b1 = np.float64((x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)) * r
+            b2 = np.float64((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) * r
+            if perspective:
+                q0 = b0 * inv_w[t, 0]
+                q1 = b1 * inv_w[t, 1]
+                q2 = b2 * inv_w[t, 2]
+                s = q0 + q1 + q2
+                l0, l1, l2 = q0 / s, q1 / s, q2 / s
+            else:
+                l0, l1, l2 = b0, b1, b2
+            for c in range(3):
+                out[j, i, c] = to_u8(l0 * attrs[t, 0, c] + l1 * attrs[t, 1, c] + l2 * attrs[t, 2, c])
+
+
 def run_interpolate_indexed(tri, b, inv_w, attrs, perspective):
     out = np.empty((b.shape[0], attrs.shape[2]))
     if b.shape[0]:

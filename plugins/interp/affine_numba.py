@@ -6,6 +6,7 @@ order).  O(P K)."""
 import numpy as np
 
 from ._kernels_numba import (interpolate_pixels_edges, interpolate_visible, interpolate_visible_edges,
+                             interpolate_visible_image,
                              run_interpolate, run_interpolate_indexed, run_weights)
 
 
@@ -32,3 +33,7 @@ class Numba:
         if pixels.size:
             interpolate_pixels_edges(pixels, tri, S, rs, width, inv_w, attrs, False, out)
         return out
+
+    def interpolate_visible_image(self, tri, S, rs, inv_w, attrs, background, out):
+        if tri.size:
+            interpolate_visible_image(tri, S, rs, inv_w, attrs, False, background, out)

@@ -20,11 +20,7 @@ def to_image(colour, out):
                     v = 0.0
                 elif v > 1.0:
                     v = 1.0
-                x = v * 255.0
-                r = np.floor(x + 0.5)  # round half to even, as np.rint (libm's rint is slow here)
-                if r - x == 0.5 and r % 2.0 == 1.0:
-                    r -= 1.0
-                out[j, i, k] = np.uint8(r)
+                out[j, i, k] = np.uint8(np.rint(v * 255.0))
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -154,3 +150,18 @@ def scatter_rows(flat_out, pixels, values):
         flat_out[q, 0] = values[p, 0]
         flat_out[q, 1] = values[p, 1]
         flat_out[q, 2] = values[p, 2]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def scatter_rows_u8(flat_out, pixels, values):
+    """flat_out[pixels[p]] = rint(clamp(values[p], 0, 1) * 255) (rows of 3, uint8), as
+    :func:`workbench.render3d.pipeline.to_image_reference`."""
+    for p in numba.prange(pixels.shape[0]):
+        q = pixels[p]
+        for c in range(3):
+            v = values[p, c]
+            if v < 0.0:
+                v = 0.0
+            elif v > 1.0:
+                v = 1.0
+            flat_out[q, c] = np.uint8(np.rint(v * 255.0))

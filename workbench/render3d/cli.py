@@ -46,7 +46,7 @@ def cmd_render(args) -> int:
         raise InputError("--output", f"{args.frames} frames are written as an animated GIF: name it *.gif, got {out}")
     if args.frames == 1 and out.lower().endswith(".gif"):
         pass  # a one-frame GIF is fine
-    r = Renderer(scene, _parse_use(args.use), size)
+    r = Renderer(scene, _parse_use(args.use), size, linear=False)  # only the 8-bit image is written
     if args.explain:
         print(explain(r.plan))
     t = time.perf_counter()

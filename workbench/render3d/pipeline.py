@@ -60,13 +60,14 @@ SILHOUETTE_BIAS = 1e-4
 class Frame:
     """One rendered frame.
 
-    ``colour`` float64 (H, W, 3) linear RGB, unclamped; ``image`` uint8
+    ``colour`` float64 (H, W, 3) linear RGB, unclamped (None when the
+    renderer was made with ``linear=False``); ``image`` uint8
     (H, W, 3), row 0 at the bottom; ``visibility`` what each pixel shows
     (``tri`` indexes ``triangles``); :attr:`source` the scene triangle each
     pixel shows; ``timings`` seconds per step.
     """
 
-    colour: np.ndarray
+    colour: np.ndarray | None
     image: np.ndarray
     visibility: Visibility
     triangles: WindowTriangles
@@ -213,7 +214,10 @@ class Renderer:
     """
 
     def __init__(self, scene: Scene, use: dict[str, str] | None = None, size: tuple[int, int] | None = None,
-                 registry: Registry | None = None):
+                 registry: Registry | None = None, linear: bool = True):
+        #: Keep the float64 linear-RGB frame (Frame.colour), converted to 8 bits at the end; with
+        #: False the 8-bit frame buffer is written directly and Frame.colour is None (faster).
+        self.linear = bool(linear)
         self.plan: Plan = make_plan(scene, use, size, registry)
         self.impl = {s: v.implementation() for s, v in self.plan.variants.items()}
         self._normals: dict[int, np.ndarray] = {}
@@ -371,20 +375,37 @@ class Renderer:
         t["raster+hsr"] = clock() - a
 
         a = clock()
-        colour = np.empty((p.height, p.width, 3))
-        colour[:] = np.asarray(sc.background, dtype=np.float64)
         any_const = bool(src_const.any())
+        # linear: keep the float64 linear-RGB buffer (Frame.colour) and convert at the end; else
+        # write the 8-bit frame buffer directly (the renderer's fast path, what `render` writes).
+        linear = self.linear or exact_shading or p.has_lines or p.has_points
+        background = np.asarray(sc.background, dtype=np.float64)
+        if linear:
+            colour = np.empty((p.height, p.width, 3))
+            colour[:] = background
+            target = colour.reshape(-1, 3)
+            image = None
+        else:
+            colour = None
+            image = np.empty((p.height, p.width, 3), np.uint8)
+            target = image.reshape(-1, 3)
+        bg8 = to_image_reference(background.reshape(1, 1, 3))[0, 0]
+        cs = _slice(attributes, "colour") if "colour" in dict(attributes) else None
         if frequency in ("vertex", "unlit") and not src_const.all():
-            # The fast path: interpolate straight from the visibility buffer.
-            cs = _slice(attributes, "colour")
-            interp_stage.interpolate_visible(impl["interp"], vis, shown.inv_w, shown.attrs[:, :, cs], colour)
+            # Interpolate straight from the visibility buffer.
+            if linear:
+                interp_stage.interpolate_visible(impl["interp"], vis, shown.inv_w, shown.attrs[:, :, cs], colour)
+            else:
+                interp_stage.interpolate_visible_image(impl["interp"], vis, shown.inv_w, shown.attrs[:, :, cs],
+                                                       bg8, image)
+        elif not linear:
+            image[:] = bg8
         if any_const or frequency == "fragment":
-            from ._kernels import renormalise, scatter_rows, visible_pixels
+            from ._kernels import renormalise, scatter_rows, scatter_rows_u8, visible_pixels
 
             pix, tri, src, cpix, csrc = visible_pixels(vis.tri, np.ascontiguousarray(shown.source), src_const)
-            cflat = colour.reshape(-1, 3)
             if cpix.size:
-                cflat[cpix] = src_colour[csrc]
+                target[cpix] = src_colour[csrc] if linear else to_image_reference(src_colour[csrc][None])[0]
             if frequency == "fragment" and pix.size:
                 attr = shown.attrs
                 pts = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
@@ -402,8 +423,8 @@ class Renderer:
                     mats = Materials(np.where(use, vc, materials.ambient[idx]), np.where(use, vc, materials.diffuse[idx]),
                                      materials.specular[idx], materials.emissive[idx], materials.shininess[idx])
                     idx = np.arange(idx.size)
-                lit = shade_stage.light(shade_impl, pts, nrm, idx, mats, lights, p.reflection)
-                scatter_rows(cflat, pix, np.ascontiguousarray(lit))
+                lit = np.ascontiguousarray(shade_stage.light(shade_impl, pts, nrm, idx, mats, lights, p.reflection))
+                (scatter_rows if linear else scatter_rows_u8)(target, pix, lit)
         t["interp+shade"] = clock() - a
 
         a = clock()
@@ -411,7 +432,8 @@ class Renderer:
         if p.has_lines or p.has_points:
             overlay = np.zeros((p.height, p.width), bool)
             self._lines_and_points(items, vis, colour, overlay)
-        image = to_image(colour)
+        if image is None:
+            image = to_image(colour)
         t["lines+frame buffer"] = clock() - a
         t["total"] = clock() - t0
         return Frame(colour, image, vis, shown, overlay, t,

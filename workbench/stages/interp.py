@@ -128,3 +128,29 @@ def interpolate_at(impl, vis, pixels, inv_w, attrs) -> np.ndarray:
         return edges(np.ascontiguousarray(pixels, dtype=np.int64), np.ascontiguousarray(tri), s, rs,
                      vis.tri.shape[1], inv_w, attrs)
     return interpolate_indexed(impl, tri, vis.b.reshape(-1, 3)[pixels], inv_w, attrs)
+
+
+def interpolate_visible_image(impl, vis, inv_w, attrs, background, out) -> None:
+    """The 8-bit image ``out`` (H, W, 3) of colours interpolated at every
+    visible pixel (attrs K = 3, linear RGB clamped to [0, 1], scaled by 255
+    and rounded half to even) and ``background`` (3,) uint8 elsewhere: the
+    frame buffer's write fused with :func:`interpolate_visible` when the
+    implementation has ``interpolate_visible_image(tri, S, rs, inv_w, attrs,
+    background, out)`` and the visibility stores no barycentrics; else the
+    float path then the conversion.  Both give the same bytes."""
+    if attrs.shape[2] != 3 or out.shape != vis.tri.shape + (3,) or out.dtype != np.uint8:
+        raise InputError("out", f"needs uint8 (H, W, 3) and 3 attributes, got {out.dtype} {out.shape}, "
+                         f"attrs {attrs.shape}")
+    background = np.ascontiguousarray(background, dtype=np.uint8)
+    fast = getattr(impl, "interpolate_visible_image", None)
+    if fast is not None and not vis.has_b:
+        s, rs = vis.edge_setup()
+        fast(vis.tri, s, rs, np.ascontiguousarray(inv_w, dtype=np.float64),
+             np.ascontiguousarray(attrs, dtype=np.float64), background, out)
+        return
+    colour = np.empty(out.shape)
+    colour[:] = background / 255.0
+    interpolate_visible(impl, vis, inv_w, attrs, colour)
+    on = vis.tri >= 0
+    out[:] = background
+    out[on] = np.rint(np.clip(colour[on], 0.0, 1.0) * 255.0).astype(np.uint8)

@@ -110,6 +110,11 @@ def check_visible_path(variant: Variant) -> None:
     stage.interpolate_visible(impl, Visibility(vis.tri, lazy.b, vis.z), tris.inv_w, tris.attrs, out1)
     stage.interpolate_visible(impl, Visibility(vis.tri, None, vis.z, tris), tris.inv_w, tris.attrs, out2)
     assert np.array_equal(out1, out2), f"{variant.id}: lazy and stored barycentrics give different bits"
+    img = np.zeros((10, 12, 3), np.uint8)
+    bg = np.array([7, 8, 9], np.uint8)
+    stage.interpolate_visible_image(impl, Visibility(vis.tri, None, vis.z, tris), tris.inv_w, tris.attrs, bg, img)
+    want_img = np.where(on[:, :, None], np.rint(np.clip(out1, 0, 1) * 255).astype(np.uint8), bg)
+    assert np.array_equal(img, want_img), f"{variant.id}: interpolate_visible_image differs from interpolate + convert"
     pix = np.flatnonzero(on.ravel())[::2]
     got1 = stage.interpolate_at(impl, Visibility(vis.tri, lazy.b, vis.z), pix, tris.inv_w, tris.attrs)
     got2 = stage.interpolate_at(impl, Visibility(vis.tri, None, vis.z, tris), pix, tris.inv_w, tris.attrs)
