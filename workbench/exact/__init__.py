@@ -23,6 +23,7 @@ SCORERS = {
     "shade": ("workbench.exact.shade", "score"),
     "tri_clip": ("workbench.exact.tri_clip", "score"),
     "raster": ("workbench.exact.raster", "score"),
+    "hsr": ("workbench.exact.visibility", "score"),
 }
 
 

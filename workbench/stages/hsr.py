@@ -47,6 +47,13 @@ def visible(impl, tris: WindowTriangles, raster, scissor: Scissor, width: int, h
     """Stage boundary: validate once, then call the implementation."""
     if not isinstance(tris, WindowTriangles):
         raise InputError("triangles", f"must be WindowTriangles, got {type(tris).__name__}")
+    if not isinstance(scissor, Scissor):
+        raise InputError("scissor", f"must be a Scissor, got {type(scissor).__name__}")
+    width, height = int(width), int(height)
+    if width < 0 or height < 0:
+        raise InputError("frame", f"size must be >= 0, got {width}x{height}")
+    if scissor.x1 > width or scissor.y1 > height:
+        raise InputError("scissor", f"{scissor} exceeds the {width}x{height} frame buffer")
     if depth is None:
         depth = DepthTest()
     if not isinstance(depth, DepthTest):

@@ -44,7 +44,7 @@ arithmetic, so keep canvases and batches small, as the strategies do.
 .. _hypothesis: https://hypothesis.readthedocs.io
 
 >>> sorted(PROPERTIES)
-['clip', 'line', 'line_aa', 'polyfill', 'region_fill', 'triangulate']
+['clip', 'hsr', 'interp', 'line', 'line_aa', 'polyfill', 'raster', 'region_fill', 'shade', 'tri_clip', 'triangulate', 'vertex']
 >>> [p.name for p in PROPERTIES["line"]]
 ['line_geometry', 'line_ideal_set']
 """
@@ -644,9 +644,11 @@ def interp_reproduces_vertices_and_constants(variant: Variant, hsettings: settin
 
 def _register_3d_properties() -> None:
     """Properties written beside their stages' contract checks."""
+    from .hsr import hsr_matches_exact
     from .shade import shade_matches_reference
 
     property_check("shade")(shade_matches_reference)
+    property_check("hsr")(hsr_matches_exact)
 
 
 _register_3d_properties()
