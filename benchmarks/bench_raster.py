@@ -40,23 +40,6 @@ from conftest import has_module, variants_of
 SIZES = {"full": 1024, "small": 128}
 
 
-def icosphere(level: int) -> np.ndarray:
-    """(20 * 4**level, 3, 3) counter-clockwise (outward) triangles on the unit sphere."""
-    p = (1 + 5 ** 0.5) / 2
-    v = np.array([[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p],
-                  [0, -1, -p], [0, 1, -p], [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]], float)
-    f = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-                  [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-                  [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]])
-    t = (v / np.linalg.norm(v, axis=1, keepdims=True))[f]
-    for _ in range(level):
-        a, b, c = t[:, 0], t[:, 1], t[:, 2]
-        ab, bc, ca = ((u + w) / np.linalg.norm(u + w, axis=1, keepdims=True) for u, w in ((a, b), (b, c), (c, a)))
-        t = np.stack([np.stack(q, 1) for q in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], 1)
-        t = t.reshape(-1, 3, 3)
-    return t
-
-
 def to_window(eye: np.ndarray, size: int, fovy: float, near: float = 1.0, far: float = 10.0) -> WindowTriangles:
     """Perspective projection (OpenGL) of eye-space triangles (M, 3, 3) into a size x size window."""
     f = 1 / np.tan(np.radians(fovy) / 2)
@@ -68,8 +51,10 @@ def to_window(eye: np.ndarray, size: int, fovy: float, near: float = 1.0, far: f
 
 @functools.lru_cache(maxsize=None)
 def sphere(size: str) -> WindowTriangles:
-    t = icosphere(6 if size == "full" else 3)
-    return to_window(t - [0, 0, 3.0], SIZES[size], 40.0)
+    """The issue's icosphere (workbench.workloads3d), 6 subdivisions at 1024^2 or 3 at 128^2."""
+    from workbench.workloads3d import icosphere_window
+
+    return icosphere_window(6 if size == "full" else 3, SIZES[size])
 
 
 @functools.lru_cache(maxsize=None)

@@ -50,27 +50,17 @@ def _rounds(variant, size):
     return 3 if variant.backend == "reference" else (9 if size == "full" else 30)
 
 
-@functools.lru_cache(maxsize=1)
 def icosphere_batch() -> ClipTriangles:
     """The icosphere workload at full size (see the module docstring)."""
-    from workbench.scene3d.camera import look_at, perspective
-    from workbench.scene3d.meshes import icosphere
+    from workbench.workloads3d import icosphere_clip
 
-    mesh = icosphere(6)
-    m = perspective(40.0, 1.0, 0.1, 10.0) @ look_at((0.2, 0.0, 3.0), (0.2, 0.0, 0.0))
-    clip_pos = np.c_[mesh.positions, np.ones(len(mesh.positions))] @ m.T
-    return ClipTriangles.from_arrays(clip_pos[mesh.triangles], mesh.normals[mesh.triangles])
+    return icosphere_clip(6, eye=(0.2, 0.0, 3.0), at=(0.2, 0.0, 0.0))
 
 
 def crossing_triangles(n: int, seed: int = 0) -> ClipTriangles:
-    """``n`` random clip-space triangles of which about half straddle a plane
-    (the near plane and w = 0 included); see the module docstring."""
-    rng = np.random.default_rng(seed)
-    w = rng.uniform(-0.2, 2.5, n)
-    centre = np.column_stack([rng.uniform(-1.05, 1.05, (n, 3)) * np.abs(w)[:, None], w])
-    scale = rng.uniform(0.05, 0.45, n)
-    xyzw = centre[:, None, :] + rng.normal(size=(n, 3, 4)) * scale[:, None, None]
-    return ClipTriangles.from_arrays(xyzw, rng.uniform(0, 1, (n, 3, 3)))
+    from workbench.workloads3d import crossing_clip_triangles
+
+    return crossing_clip_triangles(n, seed)
 
 
 @functools.lru_cache(maxsize=4)

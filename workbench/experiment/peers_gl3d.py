@@ -145,38 +145,8 @@ START_TIMEOUT = 30.0
 MAX_SIDE = 16384
 
 
-def look_at(eye, at, up) -> np.ndarray:
-    """The view matrix of a camera at ``eye`` looking at ``at`` (Angel &
-    Shreiner 4.3, the look-at function; gluLookAt): rows u, v, n of the camera
-    frame with n = normalize(eye - at), u = normalize(up x n), v = n x u.
-    ``eye == at`` or ``up`` parallel to the view direction is an InputError."""
-    e, a, u0 = (np.asarray(x, dtype=np.float64).reshape(3) for x in (eye, at, up))
-    n = e - a
-    if not np.linalg.norm(n) > 0:
-        raise InputError("camera.at", "must differ from the eye")
-    n = n / np.linalg.norm(n)
-    u = np.cross(u0, n)
-    if not np.linalg.norm(u) > 1e-12:
-        raise InputError("camera.up", "must not be parallel to the view direction")
-    u = u / np.linalg.norm(u)
-    v = np.cross(n, u)
-    m = np.eye(4)
-    m[0, :3], m[1, :3], m[2, :3] = u, v, n
-    m[:3, 3] = -m[:3, :3] @ e
-    return m
-
-
-def perspective(fovy, aspect, near, far) -> np.ndarray:
-    """The perspective-projection matrix (Angel & Shreiner 4.7; gluPerspective):
-    ``fovy`` degrees in (0, 180), aspect > 0, 0 < near < far, else InputError."""
-    fovy, aspect, near, far = float(fovy), float(aspect), float(near), float(far)
-    if not (0 < fovy < 180 and aspect > 0 and 0 < near < far and np.isfinite(far)):
-        raise InputError("camera", f"need 0 < fovy < 180, aspect > 0, 0 < near < far; got "
-                         f"fovy={fovy}, aspect={aspect}, near={near}, far={far}")
-    f = 1.0 / np.tan(np.radians(fovy) / 2.0)
-    return np.array([[f / aspect, 0, 0, 0], [0, f, 0, 0],
-                     [0, 0, (far + near) / (near - far), 2 * far * near / (near - far)],
-                     [0, 0, -1, 0]], dtype=np.float64)
+from ..scene3d.camera import look_at, perspective  # noqa: E402  (re-exported for the benchmarks)
+from ..workloads3d import bench_terrain  # noqa: E402
 
 
 def camera_matrices(camera: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -186,80 +156,15 @@ def camera_matrices(camera: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit sphere by recursive subdivision of the icosahedron (Angel &
-    Shreiner 5.6): each triangle split into four at its edge midpoints,
-    pushed out to the sphere.  Returns positions float64 (V, 3) (also the
-    unit normals) and counter-clockwise (seen from outside) triangles int64
-    (20 * 4**s, 3); shared vertices are shared (V = 10 * 4**s + 2).
-    Test and benchmark support; uses ``workbench.scene3d.meshes.icosphere``
-    when that module provides it.  ``subdivisions`` must be 0..9."""
+    """Positions (V, 3) (also the unit normals) and counter-clockwise
+    triangles (20 * 4**s, 3) of :func:`workbench.scene3d.meshes.icosphere`."""
+    from ..scene3d.meshes import icosphere as mesh_icosphere
+
     s = int(subdivisions)
     if not 0 <= s <= 9:
         raise InputError("subdivisions", f"must lie in 0..9, got {subdivisions!r}")
-    try:  # the scene engineer's mesh builder, when it exists
-        from workbench.scene3d.meshes import icosphere as _scene_icosphere  # type: ignore
-    except ImportError:
-        _scene_icosphere = None
-    if _scene_icosphere is not None:
-        mesh = _scene_icosphere(s)
-        pos = np.asarray(getattr(mesh, "positions", mesh[0] if isinstance(mesh, tuple) else None), np.float64)
-        tri = np.asarray(getattr(mesh, "triangles", mesh[1] if isinstance(mesh, tuple) else None), np.int64)
-        if pos.ndim == 2 and tri.shape == (20 * 4 ** s, 3):
-            return pos, tri
-    t = (1.0 + 5.0 ** 0.5) / 2.0
-    pos = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-                    [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]], np.float64)
-    pos /= np.linalg.norm(pos, axis=1, keepdims=True)
-    tri = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-                    [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-                    [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], np.int64)
-    for _ in range(s):
-        edges = np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 3, 2), axis=2).reshape(-1, 2)
-        uniq, inv = np.unique(edges, axis=0, return_inverse=True)
-        mid = pos[uniq[:, 0]] + pos[uniq[:, 1]]
-        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
-        m = (inv.reshape(-1, 3) + pos.shape[0]).astype(np.int64)   # midpoints of ab, bc, ca
-        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-        ab, bc, ca = m[:, 0], m[:, 1], m[:, 2]
-        tri = np.stack([np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1),
-                        np.stack([ca, bc, c], 1), np.stack([ab, bc, ca], 1)], 1).reshape(-1, 3)
-        pos = np.concatenate([pos, mid])
-    return pos, tri
-
-
-def bench_terrain(side: int = BENCH_TERRAIN_SIDE, seed: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A seeded height field over [-1, 1]^2 (x, z), y up: ``side`` x ``side``
-    vertices, 2 (side - 1)^2 triangles counter-clockwise seen from above.
-    Heights are a sum of 6 octaves of three randomly oriented sinusoids each
-    (amplitude halving, frequency doubling; within about +-0.3), normals their exact gradient
-    (-h_x, 1, -h_z) normalised.  Returns positions (V, 3), normals (V, 3)
-    float64 and triangles int64 (T, 3).  ``side`` must be 2..4096."""
-    n = int(side)
-    if not 2 <= n <= 4096:
-        raise InputError("side", f"must lie in 2..4096, got {side!r}")
-    rng = np.random.default_rng(seed)
-    g = np.linspace(-1.0, 1.0, n)
-    x, z = np.meshgrid(g, g, indexing="xy")          # x varies along a row, z along rows
-    h = np.zeros_like(x)
-    hx = np.zeros_like(x)
-    hz = np.zeros_like(x)
-    for k in range(6):                                # octaves
-        for theta, phase in rng.uniform(0, 2 * np.pi, (3, 2)):
-            amp, freq = 0.07 * 0.5 ** k, 2.5 * 2.0 ** k
-            fx, fz = freq * np.cos(theta), freq * np.sin(theta)
-            arg = fx * x + fz * z + phase
-            h += amp * np.sin(arg)
-            c = amp * np.cos(arg)
-            hx += c * fx
-            hz += c * fz
-    pos = np.stack([x, h, z], axis=-1).reshape(-1, 3)
-    nrm = np.stack([-hx, np.ones_like(h), -hz], axis=-1).reshape(-1, 3)
-    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    idx = np.arange(n * n, dtype=np.int64).reshape(n, n)     # [row (z), column (x)]
-    v00, v10 = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()   # v10: x + dx
-    v01, v11 = idx[1:, :-1].ravel(), idx[1:, 1:].ravel()     # v01: z + dz
-    tri = np.stack([np.stack([v00, v01, v10], 1), np.stack([v10, v01, v11], 1)], 1).reshape(-1, 3)
-    return pos, nrm, tri
+    mesh = mesh_icosphere(s)
+    return np.asarray(mesh.positions, np.float64), np.asarray(mesh.triangles, np.int64)
 
 
 def bench_scene(name: str, size: int = BENCH_SIZE, subdivisions: int = BENCH_SUBDIVISIONS,

@@ -72,6 +72,7 @@ class Frame:
     visibility: Visibility
     triangles: WindowTriangles
     overlay: np.ndarray | None = None  # bool (H, W): pixels last written by a line or point
+    hsr_input: WindowTriangles | None = None  # the batch given to hidden-surface removal
     timings: dict[str, float] = field(default_factory=dict)
     stats: dict[str, int] = field(default_factory=dict)
 
@@ -436,7 +437,7 @@ class Renderer:
             image = to_image(colour)
         t["lines+frame buffer"] = clock() - a
         t["total"] = clock() - t0
-        return Frame(colour, image, vis, shown, overlay, t,
+        return Frame(colour, image, vis, shown, overlay, wt, t,
                      dict(triangles=int(ct.n), clipped=int(clipped.n), rasterized=int(wt.n)))
 
     def _exact_normals(self, pts, nrm, item_ids, items):

@@ -4,6 +4,9 @@ figure and a table.
 * ``shading``: flat vs Gouraud vs Phong (and every other shade variant) on a
   lit sphere against the exact per-fragment reference (RMSE, max error,
   time), with renders and diff heatmaps.
+* ``hidden-surfaces``: every hsr variant on the cyclic and interpenetrating
+  example, against the exact visibility (depth sort fails, the full sort
+  with splitting repairs it).
 * ``depth-precision``: the z-fighting error of each z-buffer precision as the
   near/far ratio grows from 1e2 to 1e6.
 """
@@ -15,6 +18,7 @@ import json
 STUDIES = {
     "shading": "workbench.studies.shading",
     "depth-precision": "workbench.studies.depth_precision",
+    "hidden-surfaces": "workbench.studies.hidden_surfaces",
 }
 
 
