@@ -26,6 +26,9 @@ triangle:
   vertex is inside is skipped: the pass would copy the polygon unchanged),
   finished and fanned.
 
+A parallel pre-pass (:func:`count_work`) first checks whether any triangle
+needs more than a copy; when none does (the common case of a scene inside
+the view volume) the input batch is returned as it is.
 Output is written in one pass into arrays that start at M + M/4 + 16
 triangles; when they are full the kernel returns where it stopped, the
 caller doubles them and it resumes (no count pass, no per-triangle
@@ -253,6 +256,39 @@ def clip_kernel(xyzw, attrs, source, axis, sign, scale, r_axis, r_sign, r_scale,
     return m, count
 
 
+@numba.njit(cache=True, nogil=True, parallel=True)
+def count_work(xyzw, axis, sign, scale, raxis, rsign, rscale, w_min):
+    """How many triangles the kernel would not copy unchanged: any vertex
+    outside a clip plane (the kernel's distance, closed half-spaces) or with
+    w < w_min, all three vertices strictly outside one reject plane, or two
+    equal positions.  A parallel pre-pass: 0 means the batch is its own
+    clipped output."""
+    n = 0
+    for t in numba.prange(xyzw.shape[0]):
+        work = 0
+        for k in range(3):
+            if xyzw[t, k, 3] < w_min:
+                work = 1
+        for p in range(axis.shape[0]):
+            for k in range(3):
+                if scale[p] * xyzw[t, k, 3] + sign[p] * xyzw[t, k, axis[p]] < 0.0:
+                    work = 1
+        for p in range(raxis.shape[0]):
+            out = 0
+            for k in range(3):
+                if rscale[p] * xyzw[t, k, 3] + rsign[p] * xyzw[t, k, raxis[p]] < 0.0:
+                    out += 1
+            if out == 3:
+                work = 1
+        for a in range(3):
+            for b in range(a + 1, 3):
+                if (xyzw[t, a, 0] == xyzw[t, b, 0] and xyzw[t, a, 1] == xyzw[t, b, 1]
+                        and xyzw[t, a, 2] == xyzw[t, b, 2] and xyzw[t, a, 3] == xyzw[t, b, 3]):
+                    work = 1
+        n += work
+    return n
+
+
 def run_kernel(tris: ClipTriangles, planes, reject_planes) -> ClipTriangles:
     """Run :func:`clip_kernel` over a validated batch with the given plane
     tuples.  The outputs start at M + M/4 + 16 triangles; when the kernel
@@ -262,6 +298,8 @@ def run_kernel(tris: ClipTriangles, planes, reject_planes) -> ClipTriangles:
     m, k = tris.n, tris.n_attrs
     if m == 0:
         return ClipTriangles.empty(k)
+    if count_work(np.ascontiguousarray(tris.xyzw), *plane_arrays(planes), *plane_arrays(reject_planes), W_MIN) == 0:
+        return tris  # every triangle is trivially accepted: the kernel would copy the batch unchanged
     args = (tris.xyzw, tris.attrs, tris.source, *plane_arrays(planes), *plane_arrays(reject_planes),
             tuple(planes) == tuple(reject_planes), W_MIN)
     cap = m + m // 4 + 16

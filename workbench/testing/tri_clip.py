@@ -285,10 +285,16 @@ def check_bad_input_errors(variant: Variant):
     else:
         raise AssertionError("a NaN vertex was accepted")
     if banded(variant):
-        for g in (GuardBand(0.5, 2.0), GuardBand(2.0, float("nan")), GuardBand(float("inf"), 2.0)):
-            try:
-                run(variant, [[[0, 0, 0, 1], [1, 0, 0, 1], [0, 1, 0, 1]]], guard=g)
-            except InputError as exc:
-                assert exc.argument == "guard", f"{g}: error names {exc.argument!r}"
-            else:
-                raise AssertionError(f"{g} was accepted")
+        for g in ((0.5, 2.0), (2.0, float("nan")), (float("inf"), 2.0)):
+            # A bad band is refused where it is made (GuardBand validates itself) or, for a band
+            # built around the validation, by the variant.
+            bad = object.__new__(GuardBand)
+            object.__setattr__(bad, "gx", g[0])
+            object.__setattr__(bad, "gy", g[1])
+            for make in (lambda: GuardBand(*g), lambda: bad):
+                try:
+                    run(variant, [[[0, 0, 0, 1], [1, 0, 0, 1], [0, 1, 0, 1]]], guard=make())
+                except InputError as exc:
+                    assert exc.argument == "guard", f"{g}: error names {exc.argument!r}"
+                else:
+                    raise AssertionError(f"GuardBand{g} was accepted")
