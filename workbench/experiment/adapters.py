@@ -1008,6 +1008,17 @@ ADAPTERS: dict[str, Adapter] = {a.stage: a for a in (
     RegionFillAdapter())}
 
 
+def _add_3d_adapters() -> None:
+    """The 3D stages' adapters live in :mod:`.adapters3d` (they build on these)."""
+    from .adapters3d import ADAPTERS_3D, ERROR_LIMIT_3D
+
+    ADAPTERS.update({a.stage: a for a in ADAPTERS_3D})
+    ERROR_LIMIT.update(ERROR_LIMIT_3D)
+
+
+_add_3d_adapters()
+
+
 def adapter(stage: str) -> Adapter:
     """The adapter of ``stage``; an unknown stage raises InputError."""
     try:
