@@ -402,20 +402,21 @@ class Renderer:
         elif not linear:
             image[:] = bg8
         if any_const or frequency == "fragment":
-            from ._kernels import renormalise, scatter_rows, scatter_rows_u8, visible_pixels
+            from ._kernels import renormalise, scatter_rows, scatter_rows_u8, split_renormalise, visible_pixels
 
             pix, tri, src, cpix, csrc = visible_pixels(vis.tri, np.ascontiguousarray(shown.source), src_const)
             if cpix.size:
                 target[cpix] = src_colour[csrc] if linear else to_image_reference(src_colour[csrc][None])[0]
             if frequency == "fragment" and pix.size:
                 attr = shown.attrs
-                pts = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
-                                                  attr[:, :, _slice(attributes, "eye")])
-                nrm = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
-                                                  attr[:, :, _slice(attributes, "normal")])
+                eye_n = interp_stage.interpolate_at(  # eye position and normal in one pass
+                    impl["interp"], vis, pix, shown.inv_w,
+                    attr[:, :, _slice(attributes, "eye").start:_slice(attributes, "normal").stop])
+                pts, nrm = np.empty((pix.size, 3)), np.empty((pix.size, 3))
+                split_renormalise(eye_n, pts, nrm)  # Phong shading renormalises (5.6.3)
                 if exact_shading:
                     nrm = self._exact_normals(pts, nrm, src_item[src], items)
-                renormalise(pts, nrm)  # Phong shading renormalises (5.6.3)
+                    renormalise(pts, nrm)
                 mats, idx = materials, src_material[src]
                 if src_vcol.any():  # colour material at the pixels of objects with vertex colours
                     vc = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,
