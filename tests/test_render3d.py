@@ -224,7 +224,6 @@ def test_glue_kernels_equal_the_readable_numpy():
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
 def test_the_8_bit_fast_path_gives_the_same_image(shading):
     from workbench.scene3d.meshes import sphere
-    from workbench.scene3d.model import Shadow
 
     s = lit_scene(sphere(2, base="octahedron"), shading, size=48, cull="off")
     for scene in (s, lit_scene(octahedron(), shading, size=40)):

@@ -1,5 +1,6 @@
-"""Numba kernels of the pipeline's own glue (not stage variants): the
-window transform fused with culling, and the frame buffer's conversion to
+"""Numba kernels of the pipeline's own glue (not stage variants): primitive
+assembly, the window transform fused with culling, the split of visible
+pixels, renormalisation, scatters, and the frame buffer's conversion to
 8 bits.  Each does in one parallel pass over memory what the readable NumPy
 in :mod:`.pipeline` does in several; both are tested equal
 (tests/test_render3d.py).  Compiled on first use and cached on disk."""
@@ -24,19 +25,6 @@ def to_image(colour, out):
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def window_transform(xyzw, x0, y0, hw, hh, xy, z, inv_w):
-    """Perspective division and viewport transform of (M, 3, 4) clip
-    vertices, the same expressions as the NumPy path."""
-    for t in numba.prange(xyzw.shape[0]):
-        for k in range(3):
-            w = xyzw[t, k, 3]
-            xy[t, k, 0] = x0 + (xyzw[t, k, 0] / w + 1.0) * hw
-            xy[t, k, 1] = y0 + (xyzw[t, k, 1] / w + 1.0) * hh
-            z[t, k] = (xyzw[t, k, 2] / w + 1.0) / 2.0
-            inv_w[t, k] = 1.0 / w
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
 def assemble(clip, attrs, tris, xyzw_out, attrs_out):
     """Primitive assembly: gather the clip coordinates and attributes of
     each indexed triangle's three vertices."""
@@ -52,7 +40,8 @@ def assemble(clip, attrs, tris, xyzw_out, attrs_out):
 
 @numba.njit(cache=True, nogil=True, parallel=True)
 def window_orientation(xyzw, x0, y0, hw, hh, scale, xy, z, inv_w, area_sign):
-    """The window transform of :func:`window_transform` fused with the sign
+    """Perspective division and the viewport transform of (M, 3, 4) clip
+    vertices (the expressions of :func:`workbench.render3d.pipeline._ndc_to_window`) fused with the sign
     of each triangle's snapped signed area (+1 counter-clockwise, -1
     clockwise, 0 degenerate), computed exactly as
     :func:`workbench.stages.raster.signed_area2` does (rint to the

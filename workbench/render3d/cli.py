@@ -10,7 +10,6 @@ Bad scene files print one line naming the key and the problem, exit 2.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 from ..errors import InputError

@@ -69,7 +69,7 @@ Protocol of an implementation (``Variant.load()`` returns it):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..registry import get_registry
+from . import one_per_algorithm
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "3d" / "overlap.toml"
 
@@ -39,14 +39,9 @@ def run(out_dir, scene_path=None, repeats: int = 3) -> list[dict]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scene = _scene(scene_path)
-    reg = get_registry()
-    best = {}
-    for v in reg.variants(stage="hsr", available=True):
-        if v.algorithm not in best or v.backend == "numba":
-            best[v.algorithm] = v
     rows, shots = [], []
     ref = None
-    for v in sorted(best.values(), key=lambda v: v.id):
+    for v in one_per_algorithm("hsr"):
         r = Renderer(scene, {"hsr": v.id.split("/", 1)[1]})
         f = r.render()
         times = []

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..registry import get_registry
+from . import one_per_algorithm
 
 
 def sphere_scene(size: int = 256, depth: int = 3, base: str = "octahedron", reflection: str = "phong"):
@@ -44,9 +44,8 @@ def run(out_dir, size: int = 256, depth: int = 3, repeats: int = 3, variants=Non
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    reg = get_registry()
     scene = sphere_scene(size, depth)
-    chosen = variants or _one_per_algorithm(reg)
+    chosen = variants or one_per_algorithm("shade", ("flat", "gouraud", "phong"))
     ref = Renderer(scene, {"shade": chosen[0].id.split("/")[1]}).render(exact_shading=True)
     covered = ref.source >= 0
     rows, renders = [], []
@@ -74,17 +73,6 @@ def run(out_dir, size: int = 256, depth: int = 3, repeats: int = 3, variants=Non
     lines += ["", "![renders and diff heatmaps](shading.png)", ""]
     (out / "shading.md").write_text("\n".join(lines))
     return rows
-
-
-def _one_per_algorithm(reg) -> list:
-    """Each shade algorithm once, on its fastest CPU backend (Numba when available)."""
-    rank = {"numba": 0, "reference": 1}
-    best = {}
-    for v in reg.variants(stage="shade", available=True):
-        if v.algorithm not in best or rank.get(v.backend, 2) < rank.get(best[v.algorithm].backend, 2):
-            best[v.algorithm] = v
-    order = {"flat": 0, "gouraud": 1, "phong": 2}
-    return sorted(best.values(), key=lambda v: (order.get(v.algorithm, 9), v.algorithm))
 
 
 def _figure(path, renders, ref, covered) -> None:
