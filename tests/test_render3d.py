@@ -232,3 +232,32 @@ def test_the_8_bit_fast_path_gives_the_same_image(shading):
         assert b.colour is None and np.array_equal(a.image, b.image)
     unlit = Scene(pixel_camera(40, 30), Viewport(40, 30), [Object(flat_quads())], cull="off")
     assert np.array_equal(Renderer(unlit).render().image, Renderer(unlit, linear=False).render().image)
+
+
+EXAMPLES = sorted((__import__("pathlib").Path(__file__).parent.parent / "examples" / "3d").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_every_example_renders(path):
+    from workbench.scene3d.loader import load_scene
+
+    scene = load_scene(path)
+    f = Renderer(scene, size=(64, 48)).render()
+    assert f.image.shape == (48, 64, 3)
+    drawn = (f.source != -1).sum()
+    assert drawn > 20, f"{path.name}: only {drawn} pixels drawn"
+
+
+def test_polygon_modes_cull_like_fill():
+    from workbench.scene3d.meshes import sphere
+
+    def drawn(mode, cull):
+        s = lit_scene(sphere(2, base="octahedron"), "flat", size=64, cull=cull)
+        s.objects[0].polygon_mode = mode
+        s.lights = []
+        f = Renderer(s).render()
+        return int(f.overlay.sum()) if f.overlay is not None else 0
+
+    for mode in ("line", "point"):
+        front, both = drawn(mode, "back"), drawn(mode, "off")
+        assert 0 < front < both, (mode, front, both)

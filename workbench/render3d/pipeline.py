@@ -220,6 +220,7 @@ class Renderer:
         #: False the 8-bit frame buffer is written directly and Frame.colour is None (faster).
         self.linear = bool(linear)
         self.plan: Plan = make_plan(scene, use, size, registry)
+        self.plan.linear = self.linear or self.plan.has_lines or self.plan.has_points
         self.impl = {s: v.implementation() for s, v in self.plan.variants.items()}
         self._normals: dict[int, np.ndarray] = {}
         for n, o in enumerate(scene.objects):
@@ -476,6 +477,8 @@ class Renderer:
             vc = _unlit_colours(it.obj) if it.constant is None else np.broadcast_to(it.constant, (len(it.points), 3))
             edges = [np.asarray(m.lines, dtype=np.int64).reshape(-1, 2)]
             tris = np.asarray(m.triangles, dtype=np.int64).reshape(-1, 3)
+            if it.obj.polygon_mode != "fill" and len(tris) and p.cull != "off":
+                tris = tris[_facing(out.clip, tris, p.cull)]  # culling applies in every polygon mode
             if it.obj.polygon_mode == "line" and len(tris):
                 e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
                 edges.append(np.unique(np.sort(e, axis=1), axis=0))
@@ -540,6 +543,21 @@ class Renderer:
             if ii:
                 _write(np.concatenate(ii), np.concatenate(jj), np.concatenate(zz), np.concatenate(col), p, zbuf,
                        code, colour, overlay)
+
+
+def _facing(clip: np.ndarray, tris: np.ndarray, mode: str) -> np.ndarray:
+    """Which triangles survive culling ``mode`` by their orientation after
+    division (counter-clockwise = front, as :func:`workbench.stages.raster.cull`,
+    here in NDC without snapping: a polygon in line or point mode is not
+    rasterized as a triangle).  A triangle with a vertex at w <= 0 is kept."""
+    c = clip[tris]
+    w = c[:, :, 3]
+    ok = np.all(w > 0, axis=1)
+    xy = np.divide(c[:, :, :2], w[:, :, None], out=np.zeros_like(c[:, :, :2]), where=w[:, :, None] > 0)
+    a2 = ((xy[:, 1, 0] - xy[:, 0, 0]) * (xy[:, 2, 1] - xy[:, 0, 1])
+          - (xy[:, 1, 1] - xy[:, 0, 1]) * (xy[:, 2, 0] - xy[:, 0, 0]))
+    keep = a2 > 0 if mode == "back" else a2 < 0
+    return keep | ~ok
 
 
 def _write(i, j, z, c, p: Plan, zbuf, code, colour, overlay) -> None:

@@ -59,6 +59,7 @@ class Plan:
     n_triangles: int
     n_vertices: int
     notes: list[str] = field(default_factory=list)
+    linear: bool = True       # a float64 linear-RGB frame is kept (else the 8-bit frame buffer is written directly)
 
     @property
     def n_attrs(self) -> int:
@@ -75,8 +76,9 @@ class Plan:
     def allocations(self) -> dict[str, int]:
         """Bytes of each frame-sized buffer and per-vertex attribute array."""
         px = self.width * self.height
-        out = {"colour buffer (H x W x 3 float64)": px * 24,
-               "visibility (triangle id int64, barycentrics 3 x float64)": px * 32}
+        out = {"colour buffer (H x W x 3 float64, linear RGB)": px * 24} if self.linear else {}
+        out["frame buffer (H x W x 3 uint8)"] = px * 3
+        out["visibility (triangle id int64; barycentrics evaluated on demand)"] = px * 8
         if self.depth is not None:
             out[f"depth buffer ({self.depth.precision}, held as float64)"] = px * 8
         if self.attributes:
@@ -227,7 +229,8 @@ def explain(p: Plan) -> str:
     if p.has_lines or p.has_points:
         steps.append(("lines/points", f"{v['clip'].id}, {v['line'].id}", "homogeneous line clipping, then lines "
                       "and points with the depth test" if p.depth else "homogeneous line clipping, drawn in order"))
-    steps.append(("frame buffer", "core", "linear RGB clamped to [0, 1], 8 bits per channel"))
+    steps.append(("frame buffer", "core", "linear RGB clamped to [0, 1], 8 bits per channel" +
+                  ("" if p.linear else ", written straight from the visibility buffer")))
     for name, who, what in steps:
         lines.append(f"  {name:<16} {who:<36} {what}")
     lines.append("allocates:")
