@@ -23,13 +23,24 @@ import numpy as np
 
 from . import one_per_algorithm
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "3d" / "overlap.toml"
+#: The example scene, looked for in the working directory (a checkout) and
+#: beside the source tree (an editable install).
+EXAMPLE = Path("examples") / "3d" / "overlap.toml"
 
 
 def _scene(path=None):
+    from ..errors import InputError
     from ..scene3d.loader import load_scene
 
-    return load_scene(path or EXAMPLE)
+    if path is None:
+        for base in (Path.cwd(), Path(__file__).resolve().parents[2]):
+            if (base / EXAMPLE).is_file():
+                path = base / EXAMPLE
+                break
+        else:
+            raise InputError("scene", f"cannot find {EXAMPLE} (run from a checkout of the repository, or pass "
+                             "the scene file)")
+    return load_scene(path)
 
 
 def run(out_dir, scene_path=None, repeats: int = 3) -> list[dict]:
