@@ -261,3 +261,20 @@ def test_polygon_modes_cull_like_fill():
     for mode in ("line", "point"):
         front, both = drawn(mode, "back"), drawn(mode, "off")
         assert 0 < front < both, (mode, front, both)
+
+
+@pytest.mark.parametrize("name", ["terrain", "sphere", "gasket", "shadow"])
+@pytest.mark.parametrize("cull", ["back", "front"])
+def test_early_cull_changes_nothing(monkeypatch, name, cull):
+    from workbench.render3d import pipeline
+    from workbench.scene3d.loader import load_scene
+
+    scene = load_scene(__import__("pathlib").Path(__file__).parent.parent / "examples" / "3d" / f"{name}.toml")
+    scene.cull = cull
+    a = Renderer(scene, size=(96, 64)).render()
+    monkeypatch.setattr(pipeline, "_early_cull", lambda clip, tris, p: np.arange(tris.shape[0]))
+    b = Renderer(scene, size=(96, 64)).render()
+    assert b.stats["after_early_cull"] == b.stats["triangles"]
+    assert np.array_equal(a.source, b.source) and np.array_equal(a.image, b.image)
+    if name == "sphere" and cull == "back":
+        assert a.stats["after_early_cull"] < a.stats["triangles"]

@@ -1,11 +1,13 @@
 """Vertex processing by 4x4 matrices on Numba: one parallel loop over the
-vertices computing eye and clip coordinates (and unit normals) in one pass
-over memory.  Same arithmetic as the reference up to summation order
-(agreement within 1e-12 relative, tested).  Complexity O(V)."""
+vertices computing eye and clip coordinates, and one computing unit
+normals (a zero-length one is refused with the reference's error).  Same
+arithmetic as the reference up to summation order (agreement within 1e-12
+relative, tested).  Complexity O(V)."""
 
 import numba
 import numpy as np
 
+from workbench.errors import InputError
 from workbench.stages.shade import unit_normals
 from workbench.stages.vertex import VertexOut, normal_matrix
 
@@ -26,9 +28,19 @@ def _transform(pos, mv, pr, clip, eye):
 
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _normals(nrm, nm, out):
+    """out = unit(N n) per vertex (the reference's n @ N.T then n / |n|);
+    returns how many came out zero or non-finite (then out is invalid)."""
+    bad = 0
     for v in numba.prange(nrm.shape[0]):
-        for r in range(3):
-            out[v, r] = nm[r, 0] * nrm[v, 0] + nm[r, 1] * nrm[v, 1] + nm[r, 2] * nrm[v, 2]
+        a = nm[0, 0] * nrm[v, 0] + nm[0, 1] * nrm[v, 1] + nm[0, 2] * nrm[v, 2]
+        b = nm[1, 0] * nrm[v, 0] + nm[1, 1] * nrm[v, 1] + nm[1, 2] * nrm[v, 2]
+        c = nm[2, 0] * nrm[v, 0] + nm[2, 1] * nrm[v, 1] + nm[2, 2] * nrm[v, 2]
+        n = np.sqrt(a * a + b * b + c * c)
+        if n > 0.0 and np.isfinite(n):
+            out[v, 0], out[v, 1], out[v, 2] = a / n, b / n, c / n
+        else:
+            bad += 1
+    return bad
 
 
 class Numba:
@@ -42,7 +54,8 @@ class Numba:
         nrm = None
         if normals is not None:
             nrm = np.empty((v, 3))
-            if v:
-                _normals(np.ascontiguousarray(normals), np.ascontiguousarray(normal_matrix(model_view)), nrm)
-            nrm = unit_normals(nrm, "normals (after the normal matrix)")
+            nm = np.ascontiguousarray(normal_matrix(model_view))
+            if v and _normals(np.ascontiguousarray(normals), nm, nrm):
+                unit_normals(normals @ nm.T, "normals (after the normal matrix)")  # raises, naming the vertex
+                raise InputError("normals", "a normal has zero or non-finite length after the normal matrix")
         return VertexOut(clip, eye, nrm)

@@ -171,3 +171,33 @@ def scatter_rows_u8(flat_out, pixels, values):
             elif v > 1.0:
                 v = 1.0
             flat_out[q, c] = np.uint8(np.rint(v * 255.0))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def early_cull(clip, tris, x0, y0, hw, hh, scale, w_min, front_kept, keep):
+    """keep[t] = False for the triangles that need no clipping (every vertex
+    inside the closed clip volume with w >= w_min: both clippers pass them
+    unchanged) and that culling would remove: the same window transform and
+    snapped signed area as :func:`window_orientation`, so the decision is
+    the later cull's, bit for bit.  ``front_kept``: True for cull "back"
+    (counter-clockwise kept), False for "front".  Triangles that need
+    clipping are kept (culled after it)."""
+    for t in numba.prange(tris.shape[0]):
+        inside = True
+        for k in range(3):
+            v = tris[t, k]
+            x, y, z, w = clip[v, 0], clip[v, 1], clip[v, 2], clip[v, 3]
+            if not (w >= w_min and -w <= x and x <= w and -w <= y and y <= w and -w <= z and z <= w):
+                inside = False
+        if not inside:
+            keep[t] = True
+            continue
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        ax = np.int64(np.rint((x0 + (clip[a, 0] / clip[a, 3] + 1.0) * hw) * scale))
+        ay = np.int64(np.rint((y0 + (clip[a, 1] / clip[a, 3] + 1.0) * hh) * scale))
+        bx = np.int64(np.rint((x0 + (clip[b, 0] / clip[b, 3] + 1.0) * hw) * scale)) - ax
+        by = np.int64(np.rint((y0 + (clip[b, 1] / clip[b, 3] + 1.0) * hh) * scale)) - ay
+        cx = np.int64(np.rint((x0 + (clip[c, 0] / clip[c, 3] + 1.0) * hw) * scale)) - ax
+        cy = np.int64(np.rint((y0 + (clip[c, 1] / clip[c, 3] + 1.0) * hh) * scale)) - ay
+        a2 = bx * cy - by * cx
+        keep[t] = a2 > 0 if front_kept else a2 < 0

@@ -14,7 +14,9 @@ step a whole batch:
    triangles.
 4. ``tri_clip`` in homogeneous clip space; perspective division and the
    viewport transform (window z = (z_ndc + 1) / 2); culling by window-space
-   orientation.
+   orientation.  Triangles that need no clipping are culled already at
+   assembly, with the same exact test (so the clipper sees only triangles
+   that may survive).
 5. ``hsr`` (with the ``raster`` stage inside): what each pixel shows.
    Shading only visible pixels is exact for opaque surfaces: it gives the
    same image as shading every fragment and depth-testing afterwards.
@@ -287,6 +289,7 @@ class Renderer:
         chunks, src_const, src_colour, src_material, src_item, src_vcol = [], [], [], [], [], []
         items = self._items(frame)
         tv = tl = 0.0
+        n_src = 0
         for n_item, it in enumerate(items):
             m = it.obj.mesh
             tris = np.asarray(m.triangles, dtype=np.int64)
@@ -336,7 +339,15 @@ class Renderer:
                 if out.normals is not None:
                     attrs[:, _slice(attributes, "normal")] = out.normals
             tl += clock() - a
-            chunks.append(_assemble(out.clip, attrs, tris))
+            if not np.all(np.isfinite(out.clip)):
+                raise InputError("clip coordinates", f"objects: a vertex of {it.obj.name!r} has non-finite clip "
+                                 "coordinates (a position or matrix entry too large)")
+            kept = _early_cull(out.clip, tris, p) if p.cull != "off" else None
+            if kept is None:
+                chunks.append(_assemble(out.clip, attrs, tris) + (n_src + np.arange(nt, dtype=np.int64),))
+            else:
+                chunks.append(_assemble(out.clip, attrs, tris[kept]) + (n_src + kept,))
+            n_src += nt
             src_const.append(np.full(nt, const))
             src_colour.append(colour)
             src_material.append(np.full(nt, it.material, np.int64))
@@ -345,20 +356,18 @@ class Renderer:
         t["vertex"] = tv
         t["lighting (per vertex / polygon)"] = tl
         a = clock()
-        if chunks:
-            xyzw = np.concatenate([c[0] for c in chunks])
-            attrs = np.concatenate([c[1] for c in chunks])
+        if len(chunks) == 1:
+            xyzw, attrs, source = chunks[0]
+        elif chunks:
+            xyzw, attrs, source = (np.concatenate([c[k] for c in chunks]) for k in range(3))
         else:
-            xyzw, attrs = np.zeros((0, 3, 4)), np.zeros((0, 3, k_attr))
+            xyzw, attrs, source = np.zeros((0, 3, 4)), np.zeros((0, 3, k_attr)), np.zeros(0, np.int64)
         src_const = np.concatenate(src_const) if src_const else np.zeros(0, bool)
         src_colour = np.concatenate(src_colour) if src_colour else np.zeros((0, 3))
         src_material = np.concatenate(src_material) if src_material else np.zeros(0, np.int64)
         src_item = np.concatenate(src_item) if src_item else np.zeros(0, np.int64)
         src_vcol = np.concatenate(src_vcol) if src_vcol else np.zeros(0, bool)
-        if not np.all(np.isfinite(xyzw)):
-            raise InputError("clip coordinates", "a vertex's clip coordinates are not finite "
-                             "(a position or matrix entry too large)")
-        ct = ClipTriangles(xyzw, attrs, np.arange(xyzw.shape[0], dtype=np.int64))
+        ct = ClipTriangles(xyzw, attrs, source)
         t["assembly"] = clock() - a
 
         a = clock()
@@ -440,7 +449,8 @@ class Renderer:
         t["lines+frame buffer"] = clock() - a
         t["total"] = clock() - t0
         return Frame(colour, image, vis, shown, overlay, wt, t,
-                     dict(triangles=int(ct.n), clipped=int(clipped.n), rasterized=int(wt.n)))
+                     dict(triangles=int(n_src), after_early_cull=int(ct.n), clipped=int(clipped.n),
+                          rasterized=int(wt.n)))
 
     def _exact_normals(self, pts, nrm, item_ids, items):
         """Replace interpolated normals by the exact ones of analytic
@@ -583,6 +593,21 @@ def _write(i, j, z, c, p: Plan, zbuf, code, colour, overlay) -> None:
         zbuf.ravel()[pix[k]] = zq[k]
     colour.reshape(-1, 3)[pix[k]] = c[k]
     overlay.ravel()[pix[k]] = True
+
+
+def _early_cull(clip: np.ndarray, tris: np.ndarray, p: Plan) -> np.ndarray:
+    """Indices of the triangles to keep after the early cull of
+    :func:`workbench.render3d._kernels.early_cull` (exactly the later cull's
+    decision for triangles that need no clipping)."""
+    from ..stages.raster import SUBPIXEL_SCALE
+    from ._kernels import early_cull
+
+    keep = np.empty(tris.shape[0], np.bool_)
+    if tris.shape[0]:
+        x0, y0, vw, vh = (float(v) for v in p.viewport)
+        early_cull(np.ascontiguousarray(clip), np.ascontiguousarray(tris), x0, y0, vw / 2.0, vh / 2.0,
+                   float(SUBPIXEL_SCALE), 2.0 ** -1022, p.cull == "back", keep)
+    return np.flatnonzero(keep)
 
 
 def _assemble(clip, attrs, tris):
