@@ -105,8 +105,10 @@ class Scene2D:
 
 # -- parsing ----------------------------------------------------------------
 
-def load_scene(path) -> Scene2D:
-    """Read and validate a 2D scene file; errors are :class:`SceneError` naming the key."""
+def read_toml(path) -> dict:
+    """The table of a TOML scene file; an unreadable, non-UTF-8 or invalid
+    file is a :class:`SceneError` naming ``scene`` and the reason (2D and 3D
+    scenes alike)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -115,12 +117,17 @@ def load_scene(path) -> Scene2D:
     except UnicodeDecodeError as exc:
         raise SceneError("scene", f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError("scene", f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise SceneError("scene", f"{path}: arrays or tables nested too deeply") from None
-    scene = parse_scene(data)
+
+
+def load_scene(path) -> Scene2D:
+    """Read and validate a 2D scene file; errors are :class:`SceneError` naming the key."""
+    path = Path(path)
+    scene = parse_scene(read_toml(path))
     scene.source = str(path)
     return scene
 

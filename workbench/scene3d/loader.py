@@ -59,7 +59,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -122,20 +121,10 @@ _LIGHT_KEYS = {
 
 def load_scene(path) -> Scene:
     """Read and validate a 3D scene file; errors are SceneErrors naming the key."""
+    from ..scene2d import read_toml
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SceneError("scene", f"cannot read {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise SceneError("scene", f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError("scene", f"{path}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise SceneError("scene", f"{path}: arrays or tables nested too deeply") from None
-    return parse_scene(data, source=str(path), base_dir=path.parent)
+    return parse_scene(read_toml(path), source=str(path), base_dir=path.parent)
 
 
 def parse_scene(data: dict, source: str = "", base_dir=None) -> Scene:
