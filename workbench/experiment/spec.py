@@ -37,12 +37,16 @@ An experiment names what to measure (docs/results-schema.md, "experiment")::
 
 ``reference_sizes`` and ``image_sizes`` may also be given once for the
 whole study (a workload's own value wins).  Workloads (size = number of
-primitives, except ``maze``: the image side, at least 8) and their
-parameters, defaults filled in: ``line``, ``line_aa``: ``random_segments``
-(mean_length, canvas); ``clip``: ``random_clip_segments``,
-``random_homogeneous_segments``; ``polyfill``: ``random_triangles``
-(radius), ``random_stars`` (points, radius, rule); ``triangulate``:
-``star_shaped`` (vertices, radius); ``region_fill``: ``maze`` (corridor).
+primitives, except ``maze``: the image side, at least 8, and
+``lit_sphere``: the frame side) and their parameters, defaults filled in:
+``line``, ``line_aa``: ``random_segments`` (mean_length, canvas); ``clip``:
+``random_clip_segments``, ``random_homogeneous_segments``; ``polyfill``:
+``random_triangles`` (radius), ``random_stars`` (points, radius, rule);
+``triangulate``: ``star_shaped`` (vertices, radius); ``region_fill``:
+``maze`` (corridor); ``tri_clip``: ``crossing``, ``icosphere`` (rounded
+down to 20 * 4**s triangles); ``raster``: ``random_window_triangles``
+(radius), ``icosphere_window``; ``hsr``: ``overlapping`` (radius);
+``shade``: ``lit_sphere`` (the whole pipeline renders it).
 Peers: :mod:`workbench.experiment.adapters`.
 
 Variants are full ids, ``ALGORITHM@BACKEND`` or ``ALGORITHM`` (the fastest
