@@ -271,7 +271,15 @@ class Renderer:
         """Render frame ``frame`` (the animation's k-th step).  With
         ``exact_shading`` the shading is the reference's: per-fragment
         float64 lighting with the surface's exact normal where the mesh
-        knows it (a sphere), else the interpolated one."""
+        knows it (a sphere), else the interpolated one.
+
+        Degenerate input: a scene with no objects, or none in view, gives
+        the background; zero-area triangles and triangles wholly behind the
+        eye cover nothing; an object without triangles draws only its lines
+        and points.  A vertex whose clip coordinates overflow to infinity,
+        a zero-length lit normal, or a shadow caster beyond its light is an
+        :class:`~workbench.errors.InputError` naming it.  Cost: O(V + T + W H)
+        per frame."""
         p, impl = self.plan, self.impl
         sc = p.scene
         t = {}
