@@ -277,7 +277,10 @@ def test_specular_symmetric_in_l_and_v(variant, n, l, v, shininess):
     for reflection in stage.REFLECTIONS:
         a = _spec_only(variant, n, l, v, reflection, shininess)
         b = _spec_only(variant, n, v, l, reflection, shininess)
-        assert abs(a - b) <= 1e-9 * max(1.0, shininess), (reflection, a, b)
+        # r.v and n.h are symmetric up to rounding (~1e-16); x**a with a < 1 amplifies that near
+        # x = 0 (|x**a - y**a| <= |x - y|**a), so the bound grows as the exponent drops below 1.
+        tol = max(1e-9 * max(1.0, shininess), 4.0 * (1e-15) ** min(shininess, 1.0))
+        assert abs(a - b) <= tol, (reflection, a, b)
 
 
 @pytest.mark.parametrize("variant", SMOOTH)
