@@ -278,3 +278,18 @@ def test_early_cull_changes_nothing(monkeypatch, name, cull):
     assert np.array_equal(a.source, b.source) and np.array_equal(a.image, b.image)
     if name == "sphere" and cull == "back":
         assert a.stats["after_early_cull"] < a.stats["triangles"]
+
+
+def test_visible_pixels_split_equals_numpy():
+    from workbench.render3d._kernels import visible_pixels
+
+    rng = np.random.default_rng(2)
+    tri = rng.integers(-1, 50, (37, 53))
+    src = rng.integers(0, 20, 50)
+    const = rng.random(20) < 0.3
+    vp, vt, vs, cp, cs = visible_pixels(tri, src, const)
+    flat = tri.ravel()
+    on = np.flatnonzero(flat >= 0)
+    c = const[src[flat[on]]]
+    assert np.array_equal(vp, on[~c]) and np.array_equal(vt, flat[on[~c]]) and np.array_equal(vs, src[flat[on[~c]]])
+    assert np.array_equal(cp, on[c]) and np.array_equal(cs, src[flat[on[c]]])

@@ -79,40 +79,58 @@ def compact(index, xy, z, inv_w, source, attrs, xy_o, z_o, inv_w_o, source_o, at
                 attrs_o[n, c, a] = attrs[t, c, a]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _row_counts(tri, tri_source, src_const, nv, nc):
+    h, w = tri.shape
+    for j in numba.prange(h):
+        a = b = 0
+        for i in range(w):
+            t = tri[j, i]
+            if t >= 0:
+                if src_const[tri_source[t]]:
+                    b += 1
+                else:
+                    a += 1
+        nv[j] = a
+        nc[j] = b
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _row_fill(tri, tri_source, src_const, ov, oc, vp, vt, vs, cp, cs):
+    h, w = tri.shape
+    for j in numba.prange(h):
+        a, b = ov[j], oc[j]
+        for i in range(w):
+            t = tri[j, i]
+            if t >= 0:
+                s = tri_source[t]
+                q = j * w + i
+                if src_const[s]:
+                    cp[b] = q
+                    cs[b] = s
+                    b += 1
+                else:
+                    vp[a] = q
+                    vt[a] = t
+                    vs[a] = s
+                    a += 1
+
+
 def visible_pixels(tri, tri_source, src_const):
     """The pixels showing a triangle, split by whether their source has a
     constant colour: (var_pixels, var_tri, var_source, const_pixels,
-    const_source), flat indices j * W + i in raster order.  Two passes over
-    the buffer (count, fill)."""
-    flat = tri.reshape(tri.size)
-    nv = nc = 0
-    for q in range(flat.size):
-        t = flat[q]
-        if t >= 0:
-            if src_const[tri_source[t]]:
-                nc += 1
-            else:
-                nv += 1
-    vp = np.empty(nv, np.int64)
-    vt = np.empty(nv, np.int64)
-    vs = np.empty(nv, np.int64)
-    cp = np.empty(nc, np.int64)
-    cs = np.empty(nc, np.int64)
-    nv = nc = 0
-    for q in range(flat.size):
-        t = flat[q]
-        if t >= 0:
-            s = tri_source[t]
-            if src_const[s]:
-                cp[nc] = q
-                cs[nc] = s
-                nc += 1
-            else:
-                vp[nv] = q
-                vt[nv] = t
-                vs[nv] = s
-                nv += 1
+    const_source), flat indices j * W + i in raster order.  Rows are
+    counted in parallel, offset by a prefix sum and filled in parallel."""
+    h = tri.shape[0]
+    nv, nc = np.empty(h, np.int64), np.empty(h, np.int64)
+    _row_counts(tri, tri_source, src_const, nv, nc)
+    ov, oc = np.zeros(h, np.int64), np.zeros(h, np.int64)
+    np.cumsum(nv[:-1], out=ov[1:])
+    np.cumsum(nc[:-1], out=oc[1:])
+    n_v, n_c = int(nv.sum()), int(nc.sum())
+    vp, vt, vs = np.empty(n_v, np.int64), np.empty(n_v, np.int64), np.empty(n_v, np.int64)
+    cp, cs = np.empty(n_c, np.int64), np.empty(n_c, np.int64)
+    _row_fill(tri, tri_source, src_const, ov, oc, vp, vt, vs, cp, cs)
     return vp, vt, vs, cp, cs
 
 
