@@ -330,3 +330,30 @@ def test_glmesh_takes_scene_model_lights_and_materials():
     assert np.allclose(a.uniforms["u_light_dir"], -np.ones(3) / np.sqrt(3), atol=1e-6)
     with pytest.raises(InputError, match="light"):
         GLMesh.lit(pos, pos, tri, view=view, projection=proj, width=8, height=8, light=3, material=g.BENCH_MATERIAL)
+
+
+@needs_gl
+@pytest.mark.parametrize("cull", ["back", "off"])
+def test_our_pipeline_differs_from_llvmpipe_only_on_edge_rule_pixels(cull):
+    """The issue's image check with the real chain (default variants): llvmpipe draws our
+    clip-space vertices and Gouraud colours; every pixel showing another triangle is an
+    edge-rule pixel and colours agree within 1/255."""
+    from workbench.render3d.pipeline import Renderer
+    from workbench.scene3d.model import Camera, Light, Material, Mesh, Object, Scene, Viewport
+    from workbench.stages import shade as S
+    from workbench.stages import vertex as V
+
+    d = g.bench_scene("icosphere-gouraud-cull", size=160, subdivisions=4)
+    mesh = Mesh(d["positions"], d["triangles"], normals=d["normals"], convex=True)
+    m = d["material"]
+    scene = Scene(Camera(d["view"], d["projection"]), Viewport(160, 160),
+                  [Object(mesh, material=Material(ambient=m["ambient"], diffuse=m["diffuse"]))],
+                  [Light(**d["light"])], shading="gouraud", cull=cull)
+    r = Renderer(scene)
+    f = r.render()
+    out = V.transform(r.impl["vertex"], mesh.positions, scene.camera.view, scene.camera.projection, mesh.normals)
+    cols = S.light(r.impl["shade"], out.eye, out.normals, np.zeros(len(mesh.positions), np.int64), r.materials(),
+                   r.lights(), scene.reflection)
+    res = g.compare_with_llvmpipe(out.clip, cols, mesh.triangles, f.source, f.image, cull=cull)
+    assert res["coverage_diff_pixels"] == 0 and res["unexplained_pixels"] == 0, res
+    assert res["colour_max_abs_diff_8bit"] <= 1, res
