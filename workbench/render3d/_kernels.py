@@ -137,7 +137,8 @@ def visible_pixels(tri, tri_source, src_const):
 @numba.njit(cache=True, nogil=True, parallel=True)
 def split_renormalise(eye_n, points, normals):
     """Split interpolated (P, 6) eye positions and normals into contiguous
-    (P, 3) arrays, normalising the normals as :func:`renormalise`."""
+    (P, 3) arrays, normalising the normals; one that vanished (opposite
+    vertex normals) faces the eye, -p (or +z at the eye itself)."""
     for p in numba.prange(eye_n.shape[0]):
         px, py, pz = eye_n[p, 0], eye_n[p, 1], eye_n[p, 2]
         points[p, 0], points[p, 1], points[p, 2] = px, py, pz
@@ -145,21 +146,6 @@ def split_renormalise(eye_n, points, normals):
         n = np.sqrt(x * x + y * y + z * z)
         if not n > 0.0:
             x, y, z = -px, -py, -pz
-            n = np.sqrt(x * x + y * y + z * z)
-            if not n > 0.0:
-                x, y, z, n = 0.0, 0.0, 1.0, 1.0
-        normals[p, 0], normals[p, 1], normals[p, 2] = x / n, y / n, z / n
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def renormalise(points, normals):
-    """Normalise interpolated normals in place; one that vanished (opposite
-    vertex normals) faces the eye, -p (or +z at the eye itself)."""
-    for p in numba.prange(normals.shape[0]):
-        x, y, z = normals[p, 0], normals[p, 1], normals[p, 2]
-        n = np.sqrt(x * x + y * y + z * z)
-        if not n > 0.0:
-            x, y, z = -points[p, 0], -points[p, 1], -points[p, 2]
             n = np.sqrt(x * x + y * y + z * z)
             if not n > 0.0:
                 x, y, z, n = 0.0, 0.0, 1.0, 1.0

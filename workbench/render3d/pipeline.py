@@ -42,6 +42,7 @@ import numpy as np
 from ..errors import InputError
 from ..registry import Registry
 from ..scene3d.model import Object, Scene
+from ..scene3d.transforms import rotate
 from ..stages import clip as clip_stage
 from ..stages import hsr as hsr_stage
 from ..stages import interp as interp_stage
@@ -107,20 +108,6 @@ def to_image(colour: np.ndarray) -> np.ndarray:
     if colour.size:
         kernel(colour, out)
     return out
-
-
-def rotation_about(axis, degrees: float, centre) -> np.ndarray:
-    """T(c) R(axis, degrees) T(-c) (Rodrigues' formula), 4x4."""
-    a = np.asarray(axis, dtype=np.float64)
-    a = a / np.linalg.norm(a)
-    t = np.radians(degrees)
-    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    r = np.eye(4)
-    r[:3, :3] = np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * (k @ k)
-    c = np.asarray(centre, dtype=np.float64)
-    tr, ti = np.eye(4), np.eye(4)
-    tr[:3, 3], ti[:3, 3] = c, -c
-    return tr @ r @ ti
 
 
 def shadow_points(matrix: np.ndarray, positions: np.ndarray) -> np.ndarray:
@@ -237,7 +224,7 @@ class Renderer:
             if sc.animation is not None and frame:
                 centre = model[:3, :3] @ o.mesh.positions.mean(axis=0) + model[:3, 3] \
                     if len(o.mesh.positions) else np.zeros(3)
-                model = rotation_about(sc.animation.axis, sc.animation.degrees_per_frame * frame, centre) @ model
+                model = rotate(sc.animation.degrees_per_frame * frame, sc.animation.axis, centre) @ model
             items.append(_Item(o, model, k, None))
         base = list(items)
         for s in sc.shadows:
@@ -420,7 +407,7 @@ class Renderer:
         elif not linear:
             image[:] = bg8
         if any_const or frequency == "fragment":
-            from ._kernels import renormalise, scatter_rows, scatter_rows_u8, split_renormalise, visible_pixels
+            from ._kernels import scatter_rows, scatter_rows_u8, split_renormalise, visible_pixels
 
             pix, tri, src, cpix, csrc = visible_pixels(vis.tri, np.ascontiguousarray(shown.source), src_const)
             if cpix.size:
@@ -433,8 +420,8 @@ class Renderer:
                 pts, nrm = np.empty((pix.size, 3)), np.empty((pix.size, 3))
                 split_renormalise(eye_n, pts, nrm)  # Phong shading renormalises (5.6.3)
                 if exact_shading:
-                    nrm = self._exact_normals(pts, nrm, src_item[src], items)
-                    renormalise(pts, nrm)
+                    split_renormalise(np.concatenate([pts, self._exact_normals(pts, nrm, src_item[src], items)], 1),
+                                      pts, nrm)
                 mats, idx = materials, src_material[src]
                 if src_vcol.any():  # colour material at the pixels of objects with vertex colours
                     vc = interp_stage.interpolate_at(impl["interp"], vis, pix, shown.inv_w,

@@ -65,14 +65,6 @@ class Plan:
     def n_attrs(self) -> int:
         return sum(w for _, w in self.attributes)
 
-    def attribute_slice(self, name: str) -> slice:
-        k = 0
-        for n, w in self.attributes:
-            if n == name:
-                return slice(k, k + w)
-            k += w
-        raise KeyError(name)
-
     def allocations(self) -> dict[str, int]:
         """Bytes of each frame-sized buffer and per-vertex attribute array."""
         px = self.width * self.height
