@@ -17,10 +17,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from workbench.stages import raster as raster_stage
 from workbench.stages.raster import DepthTest, Scissor, Visibility, WindowTriangles
 
 from ._common import check_frame
+from .zbuffer_numba import resolve
 
 
 @numba.njit(cache=True, nogil=True)
@@ -39,27 +39,10 @@ def _back_to_front(z):
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _paint(tri, ii, jj, b, z, out_tri, out_b, out_z):
-    """Painter's resolve: every fragment in order overwrites its pixel."""
-    for f in range(tri.shape[0]):
-        i, j = ii[f], jj[f]
-        out_tri[j, i] = tri[f]
-        out_b[j, i, 0] = b[f, 0]
-        out_b[j, i, 1] = b[f, 1]
-        out_b[j, i, 2] = b[f, 2]
-        out_z[j, i] = z[f]
-
-
 def paint(raster, tris: WindowTriangles, scissor: Scissor, width: int, height: int) -> Visibility:
-    """Paint ``tris`` in order, last write wins: the fused resolve or the Numba kernel."""
-    if getattr(raster, "resolve", None) is not None:
-        return raster_stage.resolve(raster, tris, scissor, width, height, None)
-    frags = raster_stage.rasterize(raster, tris, scissor)
-    vis = Visibility.empty(width, height)
-    if frags.n:
-        _paint(frags.tri, frags.i, frags.j, np.ascontiguousarray(frags.b), frags.z, vis.tri, vis.b, vis.z)
-    return vis
+    """Paint ``tris`` in order, last write wins: the fused resolve or the Numba kernel
+    (:func:`.zbuffer_numba.resolve` without a depth test)."""
+    return resolve(raster, tris, scissor, width, height, None)
 
 
 class Numba:

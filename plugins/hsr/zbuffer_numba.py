@@ -32,11 +32,13 @@ from ._common import check_frame
 
 
 @numba.njit(cache=True, nogil=True)
-def _zbuffer(tri, ii, jj, b, zq, out_tri, out_b, out_z):
-    """The z-buffer loop over fragments in order: compare (less) and store."""
+def _resolve(tri, ii, jj, b, zq, test, out_tri, out_b, out_z):
+    """One pass over the fragments in order.  ``test``: the z-buffer (compare
+    the quantised depth, less, and store on success, so ties keep the
+    earlier fragment); else painter's order (every fragment overwrites)."""
     for f in range(tri.shape[0]):
         i, j = ii[f], jj[f]
-        if zq[f] < out_z[j, i]:
+        if not test or zq[f] < out_z[j, i]:
             out_z[j, i] = zq[f]
             out_tri[j, i] = tri[f]
             out_b[j, i, 0] = b[f, 0]
@@ -44,13 +46,21 @@ def _zbuffer(tri, ii, jj, b, zq, out_tri, out_b, out_z):
             out_b[j, i, 2] = b[f, 2]
 
 
-def resolve_depth(frags, width: int, height: int, depth: DepthTest) -> Visibility:
-    """The z-buffer over a fragment batch (Numba kernel); equals resolve_fragments."""
-    code = depth.code
-    vis = Visibility.empty(width, height, depth_clear_value(code))
+def resolve(raster, tris: WindowTriangles, scissor: Scissor, width: int, height: int,
+            depth: DepthTest | None) -> Visibility:
+    """Visibility of ``tris`` with the depth test (``depth``) or in painter's
+    order (``None``): the raster variant's fused resolve when it has one,
+    else its fragments through :func:`_resolve`.  Equals
+    :func:`workbench.stages.raster.resolve_fragments` bit for bit."""
+    if getattr(raster, "resolve", None) is not None:
+        return raster_stage.resolve(raster, tris, scissor, width, height, depth)
+    frags = raster_stage.rasterize(raster, tris, scissor)
+    code = -1 if depth is None else depth.code
+    vis = Visibility.empty(width, height, 1.0 if depth is None else depth_clear_value(code))
     if frags.n:
-        _zbuffer(frags.tri, frags.i, frags.j, np.ascontiguousarray(frags.b),
-                 quantize_depth(frags.z, code), vis.tri, vis.b, vis.z)
+        zq = frags.z if depth is None else quantize_depth(frags.z, code)
+        _resolve(frags.tri, frags.i, frags.j, np.ascontiguousarray(frags.b), np.ascontiguousarray(zq),
+                 depth is not None, vis.tri, vis.b, vis.z)
     return vis
 
 
@@ -62,7 +72,4 @@ class Numba:
     def visible(self, tris: WindowTriangles, raster, scissor: Scissor, width: int, height: int,
                 depth: DepthTest) -> tuple[Visibility, WindowTriangles]:
         check_frame(scissor, width, height)
-        if getattr(raster, "resolve", None) is not None:
-            return raster_stage.resolve(raster, tris, scissor, width, height, depth), tris
-        frags = raster_stage.rasterize(raster, tris, scissor)
-        return resolve_depth(frags, width, height, depth), tris
+        return resolve(raster, tris, scissor, width, height, depth), tris
