@@ -17,3 +17,19 @@ def one_per_algorithm(stage: str, order=()) -> list:
             best[v.algorithm] = v
     pos = {a: k for k, a in enumerate(order)}
     return sorted(best.values(), key=lambda v: (pos.get(v.algorithm, len(pos)), v.algorithm))
+
+
+def timed_render(renderer, repeats: int = 3):
+    """(last frame, median seconds) of ``repeats`` renders after one untimed
+    warm-up render (JIT compilation)."""
+    import time
+
+    import numpy as np
+
+    frame = renderer.render()
+    times = []
+    for _ in range(max(1, int(repeats))):
+        t = time.perf_counter()
+        frame = renderer.render()
+        times.append(time.perf_counter() - t)
+    return frame, float(np.median(times))

@@ -16,12 +16,10 @@ the wrong source primitive.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
-import numpy as np
 
-from . import one_per_algorithm
+from . import one_per_algorithm, timed_render
 
 #: The example scene, looked for in the working directory (a checkout) and
 #: beside the source tree (an editable install).
@@ -54,17 +52,12 @@ def run(out_dir, scene_path=None, repeats: int = 3) -> list[dict]:
     ref = None
     for v in one_per_algorithm("hsr"):
         r = Renderer(scene, {"hsr": v.id.split("/", 1)[1]})
-        f = r.render()
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            f = r.render()
-            times.append(time.perf_counter() - t)
+        f, seconds = timed_render(r, repeats)
         if ref is None:
             ref = exact_visible(f.hsr_input, r.plan.scissor, r.plan.width, r.plan.height)
         err = visibility_error(f.source, ref)
         stats = dict(getattr(r.impl["hsr"], "last_stats", {}) or {})
-        rows.append(dict(variant=v.id, **err, median_ms=float(np.median(times) * 1e3),
+        rows.append(dict(variant=v.id, **err, median_ms=seconds * 1e3,
                          pieces=int(f.triangles.n), triangles=int(f.hsr_input.n),
                          **{f"stat_{k}": v2 for k, v2 in stats.items() if isinstance(v2, (int, float))}))
         shots.append((v.id, f, f.source != ref))

@@ -16,12 +16,11 @@ table.  Complexity: one render per variant and one reference render.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 
-from . import one_per_algorithm
+from . import one_per_algorithm, timed_render
 
 
 def sphere_scene(size: int = 256, depth: int = 3, base: str = "octahedron", reflection: str = "phong"):
@@ -51,16 +50,11 @@ def run(out_dir, size: int = 256, depth: int = 3, repeats: int = 3, variants=Non
     rows, renders = [], []
     for v in chosen:
         r = Renderer(scene, {"shade": v.id.split("/", 1)[1]})
-        r.render()  # warm (JIT)
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            f = r.render()
-            times.append(time.perf_counter() - t)
+        f, seconds = timed_render(r, repeats)
         diff = np.abs(f.colour - ref.colour)[covered]
         rows.append(dict(variant=v.id, frequency=getattr(v.implementation(), "frequency", "?"),
                          rmse=float(np.sqrt(np.mean(diff ** 2))), max_abs=float(diff.max()),
-                         pixels=int(covered.sum()), median_ms=float(np.median(times) * 1e3)))
+                         pixels=int(covered.sum()), median_ms=seconds * 1e3))
         renders.append((v.id, f))
     (out / "shading.json").write_text(json.dumps(dict(scene=scene.name, size=size, rows=rows), indent=2))
     _figure(out / "shading.png", renders, ref, covered)
