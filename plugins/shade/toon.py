@@ -49,7 +49,7 @@ import functools
 
 import numpy as np
 
-from workbench.stages.shade import REFLECTIONS, Lights, Materials
+from workbench.stages.shade import Lights, Materials, lighting
 from workbench.errors import InputError
 
 from ._common import prepared_normals
@@ -61,60 +61,13 @@ THRESHOLD = 0.5
 
 def toon_lighting(points, normals, material, materials: Materials, lights: Lights, reflection: str = "phong",
                   bands: int = BANDS, threshold: float = THRESHOLD) -> np.ndarray:
-    """The toon lighting equation, vectorised over points (float64, unclamped).
-
-    Same inputs as :func:`workbench.stages.shade.lighting` (``normals`` unit);
-    ``bands >= 1`` diffuse tones and the specular ``threshold``.  Returns
-    (N, 3); an empty batch gives (0, 3).  O(N L).
-    """
-    if reflection not in REFLECTIONS:
-        raise InputError("reflection", f"unknown reflection model {reflection!r}; choose phong or blinn")
+    """The toon lighting equation, vectorised over points (float64, unclamped):
+    :func:`workbench.stages.shade.lighting` with ``bands >= 1`` diffuse tones
+    and the specular ``threshold``.  Returns (N, 3); an empty batch gives
+    (0, 3).  O(N L)."""
     if not (int(bands) == bands and bands >= 1):
         raise InputError("bands", f"must be an integer >= 1, got {bands!r}")
-    p = np.asarray(points, dtype=np.float64)
-    n = np.asarray(normals, dtype=np.float64)
-    ka, kd, ks = materials.ambient[material], materials.diffuse[material], materials.specular[material]
-    alpha = materials.shininess[material][:, None]
-    out = materials.emissive[material].copy()
-    # the view vector v = -p / |p| (none at the eye)
-    dist_eye = np.linalg.norm(p, axis=1, keepdims=True)
-    v = np.divide(-p, dist_eye, out=np.zeros_like(p), where=dist_eye > 0)
-    for k in range(lights.n):
-        out += ka * lights.ambient[k]                      # ambient: ka La, for every light
-        kind = lights.kind[k]
-        if kind == 0:
-            continue
-        if kind == 3:                                      # distant: l = -direction, no attenuation
-            l = np.broadcast_to(-lights.direction[k], p.shape)
-            att = np.ones((p.shape[0], 1))
-            at_light = np.zeros((p.shape[0], 1), bool)
-        else:                                              # point / spot: l towards the light
-            to_light = lights.position[k] - p
-            d = np.linalg.norm(to_light, axis=1, keepdims=True)
-            at_light = ~(d > 0)
-            l = np.divide(to_light, d, out=np.zeros_like(p), where=d > 0)
-            a, b, c = lights.attenuation[k]
-            att = 1.0 / (a + b * d + c * d * d)            # distance term 1 / (a + b d + c d^2)
-            if kind == 2 and lights.cos_cutoff[k] > -1.0:                                # spot: cos^e inside the inclusive cone
-                cos_t = -(l @ lights.direction[k])[:, None]
-                att = att * np.where(cos_t >= lights.cos_cutoff[k],
-                                     np.maximum(cos_t, 0.0) ** lights.exponent[k], 0.0)
-        ln = np.sum(l * n, axis=1, keepdims=True)
-        lit = (ln > 0) & ~at_light                         # one-sided; nothing from a light at the point
-        band = np.minimum(np.ceil(bands * ln), bands) / bands   # the quantised l.n
-        diffuse = kd * lights.diffuse[k] * np.where(lit, band, 0.0)
-        if reflection == "phong":
-            r = 2.0 * ln * n - l
-            s = np.maximum(np.sum(r * v, axis=1, keepdims=True), 0.0)
-        else:
-            h = l + v
-            hn = np.linalg.norm(h, axis=1, keepdims=True)
-            h = np.divide(h, hn, out=np.zeros_like(h), where=hn > 0)
-            s = np.maximum(np.sum(n * h, axis=1, keepdims=True), 0.0)
-        spec = np.where((dist_eye > 0) & lit, s ** alpha, 0.0)
-        highlight = np.where(spec >= threshold, 1.0, 0.0)  # the specular term on or off
-        out += np.where(lit, att * (diffuse + ks * lights.specular[k] * highlight), 0.0)
-    return out
+    return lighting(points, normals, material, materials, lights, reflection, int(bands), threshold)
 
 
 class Reference:

@@ -191,15 +191,23 @@ def unit_normals(normals: np.ndarray, argument: str = "normals") -> np.ndarray:
     return normals / n
 
 
-def lighting(points, normals, material, materials: Materials, lights: Lights, reflection: str = "phong"):
+def lighting(points, normals, material, materials: Materials, lights: Lights, reflection: str = "phong",
+             bands: int = 0, threshold: float = 0.5):
     """The readable float64 lighting equation above, vectorised over points.
 
     ``points`` (N, 3) eye-space positions, ``normals`` (N, 3) unit normals,
     ``material`` (N,) indices into ``materials``.  Returns (N, 3) unclamped
     linear RGB.  O(N L).  Empty input gives an empty (0, 3) result.
+
+    ``bands > 0`` is toon shading (Lake et al. 2000; the textbook's
+    non-photorealistic examples): the diffuse factor l.n is quantised up to
+    the next of ``bands`` tones, ``min(ceil(bands l.n), bands) / bands``,
+    and the specular term is 1 where it reaches ``threshold``, else 0.
     """
     if reflection not in REFLECTIONS:
         raise InputError("reflection", f"unknown reflection model {reflection!r}; choose phong or blinn")
+    if not (int(bands) == bands and bands >= 0):
+        raise InputError("bands", f"must be an integer >= 0, got {bands!r}")
     p = np.asarray(points, dtype=np.float64)
     n = np.asarray(normals, dtype=np.float64)
     ka, kd, ks = materials.ambient[material], materials.diffuse[material], materials.specular[material]
@@ -229,7 +237,11 @@ def lighting(points, normals, material, materials: Materials, lights: Lights, re
                                      np.maximum(cos_t, 0.0) ** lights.exponent[k], 0.0)
         ln = np.sum(l * n, axis=1, keepdims=True)
         lit = (ln > 0) & ~at_light
-        diffuse = kd * lights.diffuse[k] * np.maximum(ln, 0.0)
+        if bands:
+            factor = np.where(lit, np.minimum(np.ceil(bands * ln), bands) / bands, 0.0)  # the quantised l.n
+        else:
+            factor = np.maximum(ln, 0.0)
+        diffuse = kd * lights.diffuse[k] * factor
         if reflection == "phong":
             r = 2.0 * ln * n - l
             s = np.maximum(np.sum(r * v, axis=1, keepdims=True), 0.0)
@@ -239,6 +251,8 @@ def lighting(points, normals, material, materials: Materials, lights: Lights, re
             h = np.divide(h, hn, out=np.zeros_like(h), where=hn > 0)
             s = np.maximum(np.sum(n * h, axis=1, keepdims=True), 0.0)
         spec = np.where((dist_eye > 0) & lit, s ** alpha, 0.0)
+        if bands:
+            spec = np.where(spec >= threshold, 1.0, 0.0)  # the highlight on or off
         out += np.where(lit, att * (diffuse + ks * lights.specular[k] * spec), 0.0)
     return out
 
