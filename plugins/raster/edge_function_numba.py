@@ -102,6 +102,24 @@ def _quantize(z, code):
     return z
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _start(S, z, t, i0, j0):
+    """Per-triangle setup shared by both kernels: 1/|2A|, the vertex depths,
+    the edge biases and steps, and the biased edge functions at the first
+    centre (i0, j0) of the box; a centre is covered iff all three are >= 0."""
+    (a2, ax0, ay0, dx0, dy0, ax1, ay1, dx1, dy1,
+     ax2, ay2, dx2, dy2) = _edges(np.int64(S[t, 0]), np.int64(S[t, 1]), np.int64(S[t, 2]),
+                                  np.int64(S[t, 3]), np.int64(S[t, 4]), np.int64(S[t, 5]))
+    c0, c1, c2 = _bias(dx0, dy0), _bias(dx1, dy1), _bias(dx2, dy2)
+    px = i0 * 256 + 128
+    py = j0 * 256 + 128
+    f0 = dx0 * (py - ay0) - dy0 * (px - ax0) + c0
+    f1 = dx1 * (py - ay1) - dy1 * (px - ax1) + c1
+    f2 = dx2 * (py - ay2) - dy2 * (px - ax2) + c2
+    return (1.0 / np.float64(a2), z[t, 0], z[t, 1], z[t, 2], c0, c1, c2,
+            dx0, dy0, dx1, dy1, dx2, dy2, f0, f1, f2)
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _setup(xy, sx0, sy0, sx1, sy1, S, box):
     """Snap (S (M, 6)) and clip each triangle's box of centres (box (M, 4):
@@ -139,18 +157,8 @@ def _rasterize(S, box, z, offsets, write, o_tri, o_i, o_j, o_b, o_z):
             if not write:
                 offsets[t] = 0
             continue
-        (a2, ax0, ay0, dx0, dy0, ax1, ay1, dx1, dy1,
-         ax2, ay2, dx2, dy2) = _edges(np.int64(S[t, 0]), np.int64(S[t, 1]), np.int64(S[t, 2]),
-                                      np.int64(S[t, 3]), np.int64(S[t, 4]), np.int64(S[t, 5]))
-        r = 1.0 / np.float64(a2)
-        z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
-        c0, c1, c2 = _bias(dx0, dy0), _bias(dx1, dy1), _bias(dx2, dy2)
-        px = i0 * 256 + 128
-        py = j0 * 256 + 128
-        # biased edge functions at the box's first centre; covered iff all >= 0
-        f0 = dx0 * (py - ay0) - dy0 * (px - ax0) + c0
-        f1 = dx1 * (py - ay1) - dy1 * (px - ax1) + c1
-        f2 = dx2 * (py - ay2) - dy2 * (px - ax2) + c2
+        (r, z0, z1, z2, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2,
+         f0, f1, f2) = _start(S, z, t, i0, j0)
         n = offsets[t] if write else 0
         for j in range(j0, j1):
             e0, e1, e2 = f0, f1, f2
@@ -253,17 +261,8 @@ def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clea
                 j0, j1 = max(np.int64(box[t, 2]), Y0), min(np.int64(box[t, 3]), Y1)
                 if i0 >= i1 or j0 >= j1:
                     continue
-                (a2, ax0, ay0, dx0, dy0, ax1, ay1, dx1, dy1,
-                 ax2, ay2, dx2, dy2) = _edges(np.int64(S[t, 0]), np.int64(S[t, 1]), np.int64(S[t, 2]),
-                                      np.int64(S[t, 3]), np.int64(S[t, 4]), np.int64(S[t, 5]))
-                r = 1.0 / np.float64(a2)
-                z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
-                c0, c1, c2 = _bias(dx0, dy0), _bias(dx1, dy1), _bias(dx2, dy2)
-                px = i0 * 256 + 128
-                py = j0 * 256 + 128
-                f0 = dx0 * (py - ay0) - dy0 * (px - ax0) + c0
-                f1 = dx1 * (py - ay1) - dy1 * (px - ax1) + c1
-                f2 = dx2 * (py - ay2) - dy2 * (px - ax2) + c2
+                (r, z0, z1, z2, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2,
+                 f0, f1, f2) = _start(S, z, t, i0, j0)
                 for j in range(j0, j1):
                     e0, e1, e2 = f0, f1, f2
                     seen = False
