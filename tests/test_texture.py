@@ -361,3 +361,26 @@ def test_trilinear_uint8_fast_paths_within_one_level_of_the_reference(shape):
             a = sample(fast.implementation(), tex, s, t, derivs, (ws, wt), np.uint8).astype(int)
             b = sample(ref.implementation(), tex, s, t, derivs, (ws, wt), np.uint8).astype(int)
             assert np.abs(a - b).max() <= 1, (shape, ws, wt, int(np.abs(a - b).argmax()))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("where", ["s", "t", "derivs"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_non_finite_deep_in_a_large_batch_is_named(variant, where, value):
+    """A non-finite value past the first block and chunk of a kernel (samplers that
+    check finiteness themselves, ``checks_finite``, must find it too): InputError
+    naming the argument; float32 and float64 input, uint8 and float32 output."""
+    impl = variant.implementation()
+    if where == "derivs" and not impl.mipmapped:
+        pytest.skip("not mipmapped: derivatives are ignored")
+    tex = rgba8(16, 16, 3)
+    rng = np.random.default_rng(4)
+    P, at = 40_000, 33_333
+    for dt in (np.float32, np.float64):
+        s, t = rng.random(P).astype(dt), rng.random(P).astype(dt)
+        d = np.tile(np.array([0.3, 0.0, 0.0, 0.3], dt), (P, 1)) if impl.mipmapped else None
+        {"s": s, "t": t}.get(where, d[:, 0] if d is not None else s)[at] = value
+        for out in (np.uint8, np.float32):
+            with pytest.raises(InputError) as e:
+                stage.sample(impl, tex, s, t, d, "clamp_to_edge", out)
+            assert e.value.argument == where, (variant.id, dt, out)

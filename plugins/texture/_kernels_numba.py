@@ -14,39 +14,52 @@ Layout (struct of arrays, built once per texture and cached, see
   ``side - 1`` for power-of-two sides (else -1) so ``repeat`` is a bit mask.
 
 Arithmetic: the coordinate transform ``x = s n - 1/2``, floor and the
-integer wrap are float64/int64 exactly as the reference (so every backend
-picks the same texels, ``s = 1.0`` and ``1e7`` included; the vectorised
-fast path computes the same indices in int32 where ``|s n| < 2**30`` and
-the wrap is repeat on a power-of-two side or clamp, else the block falls
-back to the general path).  The nearest mip level and the anisotropic
-probe count N are discontinuous, so they use the reference's float64
-operations (``hypot``, ``log2``, ``ceil``) and agree with it; trilinear,
-continuous in lambda, takes a per-sample lambda as ``0.5 log2(rho^2)``
-(no hypot).  Weights and blends are float32 (lerp form, which reproduces
-a constant texture exactly); RGBA8 texels are blended in texel units
-0..255 and scaled by 1/255 at the end.  Agreement with the float64
-reference: within 1e-5 for texel values in [-1, 1] (relative beyond), 1
-level on uint8 output; point sampling is bit-identical.
+integer wrap follow the reference exactly, so every backend picks the same
+texels (``s = 1.0`` and ``1e7`` included).  Three paths compute them, the
+fastest that applies per block of samples: float32 positions and int32
+indices on power-of-two sides with repeat or clamp (:func:`_addresses32`:
+``s w`` is then exact in float32, and so are the floor and the weight
+for ``|s w| < 2**22``: bit-identical to the reference's float64, proof in
+its docstring, tested in tests/test_texture_kernels.py); float64 with
+int32 indices on other sides (:func:`_fast_addresses`); the reference's
+scalar float64 formula for mirrored repeat, huge or non-finite
+coordinates (:func:`_general_addresses`).  Numba widens int32 arithmetic
+to int64 unless each result is cast back (``_I32(...)``), which would
+halve the vector width, hence the casts.  The nearest mip level and the
+anisotropic probe count N are discontinuous, so they use the reference's
+float64 operations (``hypot``, ``log2``, ``ceil``) and agree with it;
+trilinear, continuous in lambda, takes a per-sample lambda as ``0.5
+log2(rho^2)`` (no hypot).  Weights and blends are float32 (lerp form,
+which reproduces a constant texture exactly); RGBA8 texels are blended in
+texel units 0..255 (the channels read as bytes of the gathered words, so
+the blend loop stays 32-bit wide) and scaled by 1/255 at the end.
+Agreement with the float64 reference: within 1e-5 for texel values in
+[-1, 1] (relative beyond), 1 level on uint8 output; point sampling is
+bit-identical.
 
 Structure: the hot kernels (bilinear RGBA8, trilinear with one lambda for
-all samples, the general mipmapped kernel) work in blocks of 256 samples:
-(1) weights and texel addresses, (2) the texel loads (gathers), (3) the
-blend and the store, each a simple loop that LLVM can vectorise; a
-``prange`` over chunks of 16384 samples calls a serial chunk function
-(a prange body with inner loops compiles to slower code).  Point and
-anisotropic sampling are one scalar loop over samples.
+all samples, the general mipmapped kernel, trilinear to uint8) work in
+blocks of 256 samples: (1) weights and texel addresses, (2) the texel
+loads (gathers), (3) the blend and the store, each a simple loop that LLVM
+can vectorise; a ``prange`` over chunks of 16384 samples calls a serial
+chunk function (a prange body with inner loops compiles to slower code).
+Point and anisotropic sampling are one scalar loop over samples.
 
-Trilinear's uint8 output of an RGBA8 texture is fixed point
-(:func:`_trilinear_u8_chunk`): weights ``floor(frac 2**11)`` on the
-reference's texels (``i0 = floor(x)`` exactly), every level as 16-bit fixed
-point (:func:`prepare_q16`, one 64-bit word per texel), a per-sample lambda
-from a vectorised series log2 (:func:`_log2_block`), the blend exact in
-int64 and rounded once: within 0.38 level of the exact value (each weight
-low by < 2**-11 and the blend 255-Lipschitz in each), so within 1 level of
-the reference; constant textures exact.  Bilinear keeps the float32 blend
-on uint8 output too: the OpenCL twin is held bit-identical to it
-(tests/test_opencl_texture.py), and fixed point measured only ~8% faster
-there.
+Trilinear's uint8 output of an RGBA8 texture (:func:`_trilinear8_chunk`)
+reads every level as RGBA8 words (:func:`prepare_u8_levels`: the float32
+means of levels >= 1 rounded to the nearest level, half the bytes of
+float16-like copies, so fewer cache misses), takes lambda in float32 from a
+vectorised series log2 (:func:`_log2_block32`), and blends the two
+bilinear samples in float32: within 0.51 level of the exact value before
+the final rounding, so within 1 level of the reference.
+
+Finiteness (``checks_finite``, see workbench.stages.texture): the bilinear
+RGBA8 and the trilinear uint8 kernels count non-finite coordinates and
+derivatives themselves, in the passes they make anyway (a non-finite value
+is read as 0, so every address stays in range), and return the count; the
+other paths scan first (:func:`nonfinite`).  That saves the boundary's
+separate scan: 2.5 ms per 4M coordinates, 9 ms for (4M, 4) derivatives.
+
 Blocks index per-block slices (``s[start:start + n]``) so the loads are
 contiguous (a signed ``start + k`` index made Numba emit negative-index
 wraparound and LLVM a gather).
@@ -278,33 +291,105 @@ def _fast_axis(x, n, mode):
     return _wrap_pair(np.int32(np.floor(x)), n, mode)
 
 
-_FX = 11  # fractional bits of the fixed-point weights of trilinear's uint8-output path
-_FXONE = 1 << _FX
-_FXLIM = 2.0 ** (30 - _FX)  # |x| below this: x 2**_FX fits an int32
+_I32 = np.int32
+_L32 = np.float32(2.0 ** 22)  # |s n| below this (n a power of two): float32 positions are exact
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _fx_axis(X, n, mode):
-    """Wrapped i0, i0 + 1 and the weight from a fixed-point position X = floor(x 2**_FX)
-    (int32): i0 = X >> _FX = floor(x) exactly, so the texels are the reference's."""
-    return _wrap_pair(X >> np.int32(_FX), n, mode)
+def _pair32(i, n1, mode):
+    """int32 i, i + 1 wrapped on a power-of-two side (n1 = n - 1): repeat by the
+    mask (mode 0) or clamp to [0, n1] (mode 1), every operation int32 (Numba
+    widens int32 arithmetic to int64 unless each result is cast back, which
+    halves the vector width)."""
+    j = _I32(i + _I32(1))
+    if mode == 0:
+        return _I32(i & n1), _I32(j & n1)
+    return _I32(min(max(i, _I32(0)), n1)), _I32(min(max(j, _I32(0)), n1))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _fx_lerp2(c00, c10, c01, c11, a, b):
-    """Bilinear blend of four 8-bit channel values with weights a, b in [0, 2**_FX),
-    exactly, in units of 2**-(2 _FX) (at most 255 2**22 < 2**31)."""
-    top = (c00 << np.int32(_FX)) + (c10 - c00) * a
-    bot = (c01 << np.int32(_FX)) + (c11 - c01) * a
-    return (top << np.int32(_FX)) + (bot - top) * b
+def _address32(sk, tk, wi, hi, ms, mt, A, Bw, I, k):
+    """Sample k of :func:`_addresses32` on a wi x hi level (int32 powers of two);
+    returns 1 where a coordinate is beyond +-2**22 texels or not finite."""
+    x = sk * np.float32(wi)
+    y = tk * np.float32(hi)
+    xc = min(max(x, -_L32), _L32)
+    yc = min(max(y, -_L32), _L32)
+    fx = np.floor(xc - _HALF)
+    fy = np.floor(yc - _HALF)
+    A[k] = xc - (fx + _HALF)
+    Bw[k] = yc - (fy + _HALF)
+    i0, i1 = _pair32(_I32(fx), _I32(wi - _I32(1)), ms)
+    j0, j1 = _pair32(_I32(fy), _I32(hi - _I32(1)), mt)
+    r0 = _I32(j0 * wi)
+    r1 = _I32(j1 * wi)
+    I[0, k] = _I32(r0 + i0)
+    I[1, k] = _I32(r0 + i1)
+    I[2, k] = _I32(r1 + i0)
+    I[3, k] = _I32(r1 + i1)
+    return _I32(_I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I):
+    """Fast path of one block on power-of-two sides w, h, repeat or clamp: the
+    weights into A, Bw and the texel indices v w + u of (j0,i0), (j0,i1),
+    (j1,i0), (j1,i1) into I[0..3], in float32 and int32 (8 samples per AVX2
+    vector).  Exact: v = s w is exact in float32 (w a power of two), and for
+    |v| < 2**22 so are fl = floor(v - 1/2) (v - 1/2 is exact for |v| >= 1/2,
+    and below 1/2 its rounding cannot cross an integer) and the weight
+    v - (fl + 1/2), one rounding of the exact value as the reference's
+    float64 ``x - floor(x)`` rounded to float32 (exact in float64 for
+    |v| >= 2**-29; below, both round to 1/2).  So texels and weights are the
+    reference's, bit for bit (tests/test_texture_kernels.py).  Returns False
+    where a coordinate is beyond +-2**22 texels or not finite (then the block
+    takes :func:`_general_addresses`)."""
+    wi = _I32(w)
+    hi = _I32(h)
+    bad = _I32(0)
+    for k in range(n):
+        bad = _I32(bad | _address32(sb[k], tb[k], wi, hi, ms, mt, A, Bw, I, k))
+    return bad == 0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
+    """:func:`_addresses32` with a level per sample (``Le``, int32) of a texture
+    whose levels all have power-of-two sides: level k's sides are max(w0 >> k,
+    1), max(h0 >> k, 1) (the mip chain's rule), computed by shifts so that the
+    loop vectorises (a table look-up per sample would not)."""
+    bad = _I32(0)
+    for k in range(n):
+        lv = Le[k]
+        bad = _I32(bad | _address32(sb[k], tb[k], max(_I32(w0 >> lv), _I32(1)), max(_I32(h0 >> lv), _I32(1)),
+                                    ms, mt, A, Bw, I, k))
+    return bad == 0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _level_addresses32(sb, tb, Le, n, w, h, w0, h0, ms, mt, A, Bw, I):
+    """One level's addresses for a block on power-of-two sides: the whole block
+    in one level (``Le`` None: sides w, h) or a level per sample; one loop per
+    wrap pair repeat/repeat and clamp/clamp, so no mode test runs per sample."""
+    if Le is None:
+        if ms == 0 and mt == 0:
+            return _addresses32(sb, tb, n, w, h, 0, 0, A, Bw, I)
+        if ms == 1 and mt == 1:
+            return _addresses32(sb, tb, n, w, h, 1, 1, A, Bw, I)
+        return _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I)
+    if ms == 0 and mt == 0:
+        return _addresses32_levels(sb, tb, Le, n, w0, h0, 0, 0, A, Bw, I)
+    if ms == 1 and mt == 1:
+        return _addresses32_levels(sb, tb, Le, n, w0, h0, 1, 1, A, Bw, I)
+    return _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _fast_addresses(sb, tb, n, w, h, ms, mt, A, Bw, I):
-    """Fast path of one block (sb, tb its n coordinates): weights into A, Bw and
-    the texel indices v w + u of (j0,i0), (j0,i1), (j1,i0), (j1,i1) into I[0..3];
-    False where a coordinate was beyond +-2**30 texels (then redo the block with
-    :func:`_general_addresses`)."""
+    """The same for any side (repeat on a power-of-two side, or clamp) in
+    float64, exactly as the reference: x = s n - 1/2 limited to +-2**30 so
+    int32 is exact; False where a coordinate was beyond +-2**30 texels or not
+    finite."""
     wi = np.int32(w)
     bad = 0
     for k in range(n):
@@ -312,7 +397,7 @@ def _fast_addresses(sb, tb, n, w, h, ms, mt, A, Bw, I):
         y = np.float64(tb[k]) * h - 0.5
         xc = min(max(x, -_LIM), _LIM)
         yc = min(max(y, -_LIM), _LIM)
-        bad += (xc != x) + (yc != y)
+        bad += (xc != x) + (yc != y) + (x - x != 0.0) + (y - y != 0.0)
         fx = np.floor(xc)
         fy = np.floor(yc)
         A[k] = np.float32(xc - fx)
@@ -328,44 +413,63 @@ def _fast_addresses(sb, tb, n, w, h, ms, mt, A, Bw, I):
 
 @numba.njit(cache=True, nogil=True, inline="always")
 def _general_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I):
-    """The same as :func:`_fast_addresses` for any wrap mode and coordinate, by the
-    reference's scalar float64 path."""
+    """The same for any wrap mode and coordinate, by the reference's scalar
+    float64 path; a non-finite coordinate is read as 0 (texel addresses stay in
+    range) and counted: returns how many there were."""
+    bad = 0
     for k in range(n):
-        i0, i1, a = _linear_axis(sb[k], w, ms, mask_s)
-        j0, j1, b = _linear_axis(tb[k], h, mt, mask_t)
+        sk = sb[k]
+        tk = tb[k]
+        if not (math.isfinite(sk) and math.isfinite(tk)):
+            bad += 1
+            sk = sb[k] if math.isfinite(sk) else _F0
+            tk = tb[k] if math.isfinite(tk) else _F0
+        i0, i1, a = _linear_axis(sk, w, ms, mask_s)
+        j0, j1, b = _linear_axis(tk, h, mt, mask_t)
         A[k] = a
         Bw[k] = b
         I[0, k] = np.int32(j0 * w + i0)
         I[1, k] = np.int32(j0 * w + i1)
         I[2, k] = np.int32(j1 * w + i0)
         I[3, k] = np.int32(j1 * w + i1)
+    return bad
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _block_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I):
+    """Weights and the four texel addresses of one block by the fastest exact
+    path that applies (float32 on power-of-two sides, float64, the general
+    scalar path); returns the number of non-finite coordinates (0 normally)."""
+    ok = False
+    if mask_s >= 0 and mask_t >= 0 and ms <= 1 and mt <= 1:
+        ok = _level_addresses32(sb, tb, None, n, w, h, w, h, ms, mt, A, Bw, I)
+    if not ok and (ms == 1 or (ms == 0 and mask_s >= 0)) and (mt == 1 or (mt == 0 and mask_t >= 0)):
+        ok = _fast_addresses(sb, tb, n, w, h, ms, mt, A, Bw, I)
+    if ok:
+        return 0
+    return _general_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I)
 
 
 @numba.njit(cache=True, nogil=True)
 def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i, lo, hi):
     """Bilinear RGBA8 samples lo..hi-1, in blocks: (1) coordinates, weights and
-    texel addresses (vectorised), (2) the 4 texel words (gathers), (3) the
-    float32 blend in texel units and the store (vectorised).  A block with a
-    coordinate the fast path cannot index exactly (|s w| >= 2**30, or a wrap
-    mode other than repeat on a power-of-two side and clamp) is done by the
-    general scalar path, with the same result.  Blocks are indexed through
-    slices (no negative-index wraparound, so the loads are contiguous)."""
+    texel addresses (:func:`_block_addresses`, vectorised), (2) the 4 texel
+    words (gathers), (3) the float32 blend in texel units, reading the
+    channels as bytes of the gathered words (so the loop stays 32-bit wide
+    and vectorises), and the store.  Blocks are indexed through slices (no
+    negative-index wraparound, so the loads are contiguous).  Returns the
+    number of non-finite coordinates met (they are sampled as 0)."""
     B = _BLOCK
     A = np.empty(B, np.float32)
     Bw = np.empty(B, np.float32)
     I = np.empty((4, B), np.int32)
     Q = np.empty((4, B), np.int32)
-    fast_s = ms == 1 or (ms == 0 and mask_s >= 0)
-    fast_t = mt == 1 or (mt == 0 and mask_t >= 0)
+    Qb = Q.view(np.uint8)  # texel m of sample k: bytes Qb[m, 4 k + c], c the channel (little-endian RGBA)
+    nonfinite = 0
     for start in range(lo, hi, B):
         n = min(B, hi - start)
-        sb = s[start:start + n]
-        tb = t[start:start + n]
-        ok = fast_s and fast_t
-        if ok:
-            ok = _fast_addresses(sb, tb, n, w, h, ms, mt, A, Bw, I)
-        if not ok:
-            _general_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I)
+        nonfinite += _block_addresses(s[start:start + n], t[start:start + n], n, w, h, ms, mt, mask_s, mask_t,
+                                      A, Bw, I)
         for m in range(4):
             for k in range(n):
                 Q[m, k] = flat[np.uint32(I[m, k])]
@@ -374,40 +478,37 @@ def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, o
             for k in range(n):
                 a = A[k]
                 b = Bw[k]
-                p00 = Q[0, k]
-                p10 = Q[1, k]
-                p01 = Q[2, k]
-                p11 = Q[3, k]
-                o = np.int32(0)
+                q = 4 * k
+                o = _I32(0)
                 for c in range(4):
-                    sh = 8 * c
-                    v = _lerp2(np.float32((p00 >> sh) & 255), np.float32((p10 >> sh) & 255),
-                               np.float32((p01 >> sh) & 255), np.float32((p11 >> sh) & 255), a, b)
-                    o |= np.int32(v + _HALF) << sh  # v in [0, 255]: floor(v + 1/2)
+                    v = _lerp2(np.float32(Qb[0, q + c]), np.float32(Qb[1, q + c]), np.float32(Qb[2, q + c]),
+                               np.float32(Qb[3, q + c]), a, b)
+                    o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
                 ob[k] = o
         else:
+            ofb = out_f[start:start + n]
             for k in range(n):
                 a = A[k]
                 b = Bw[k]
-                p00 = Q[0, k]
-                p10 = Q[1, k]
-                p01 = Q[2, k]
-                p11 = Q[3, k]
+                q = 4 * k
                 for c in range(4):
-                    sh = 8 * c
-                    out_f[start + k, c] = scale * _lerp2(
-                        np.float32((p00 >> sh) & 255), np.float32((p10 >> sh) & 255),
-                        np.float32((p01 >> sh) & 255), np.float32((p11 >> sh) & 255), a, b)
+                    ofb[k, c] = scale * _lerp2(np.float32(Qb[0, q + c]), np.float32(Qb[1, q + c]),
+                                               np.float32(Qb[2, q + c]), np.float32(Qb[3, q + c]), a, b)
+    return nonfinite
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
 def bilinear_u8_kernel(s, t, flat, w, h, scale, ms, mt, mask_s, mask_t, u8out, out_f, out_i):
     """The hot path: bilinear in an RGBA8 level 0 (``flat`` its int32 words,
-    row-major), in parallel chunks of :func:`_bilinear_u8_chunk`."""
+    row-major), in parallel chunks of :func:`_bilinear_u8_chunk`; returns the
+    number of non-finite coordinates (sampled as 0: the caller raises)."""
     P = s.shape[0]
-    for c in numba.prange((P + _CHUNK - 1) // _CHUNK):
-        _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i,
-                           c * _CHUNK, min(P, (c + 1) * _CHUNK))
+    nc = (P + _CHUNK - 1) // _CHUNK
+    bad = np.zeros(nc, np.int64)
+    for c in numba.prange(nc):
+        bad[c] = _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i,
+                                    c * _CHUNK, min(P, (c + 1) * _CHUNK))
+    return bad.sum()
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -649,191 +750,222 @@ def two_levels_kernel(s, t, pyr, o0, w0, h0, mk0s, mk0t, o1, w1, h1, mk1s, mk1t,
                           out_u, c * _CHUNK, min(P, (c + 1) * _CHUNK))
 
 
-_MANT = (1 << 52) - 1
-_EXP0 = 1023 << 52
-_INV_LN2x2 = 2.0 / math.log(2.0)
+_MANT32 = (1 << 23) - 1
+_EXP0_32 = 127 << 23
+_SQRT2_BITS = 0x3FB504F3  # float32 sqrt(2): mantissas at or above it are halved
+_F1 = np.float32(1.0)
+_TINY32 = np.float32(2.0 ** -126)
+_C1 = np.float32(2.0 / math.log(2.0))
+_C3 = np.float32(2.0 / (3.0 * math.log(2.0)))
+_C5 = np.float32(2.0 / (5.0 * math.log(2.0)))
+_C7 = np.float32(2.0 / (7.0 * math.log(2.0)))
+_C9 = np.float32(2.0 / (9.0 * math.log(2.0)))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _log2_block(R, out, n):
-    """out[k] = log2(R[k]) for k < n (R >= 0 finite; 0 gives -inf), vectorisable:
-    R = 2**e m with m in [1, 2) from the float64 bits, log2 m = (2 / ln 2)
-    atanh(z), z = (m - 1) / (m + 1) in [0, 1/3], by the series to z**11
-    (error measured below 2e-7 over 2**-1000..2**1000; the truncation
-    term is 2.885 (1/3)**13 / 13 < 1.4e-7); values outside
-    [1e-300, 1e300] (subnormal, zero, huge) take math.log2.  Used only
-    where the result is continuous in lambda (trilinear), never for a
-    level or probe-count decision."""
-    bits = R.view(np.int64)
-    mb = out.view(np.int64)
+def _log2_block32(R, out, n):
+    """out[k] = log2(R[k]) in float32 for k < n (R >= 0; 0 and subnormals give
+    -inf, +inf gives +inf), vectorisable (8 samples per AVX2 vector): R = 2**e
+    m from the float32 bits with m in [sqrt(1/2), sqrt(2)), log2 m = (2 / ln 2)
+    atanh(z), z = (m - 1) / (m + 1) in [-0.172, 0.172], by the series to z**9
+    (truncation 2.885 0.172**11 / 11 < 1e-9; float32 rounding dominates:
+    |error| <= 4e-7 + 2**-23 |log2 R| over the normal range,
+    tests/test_texture_kernels.py).
+    Used only where the result is continuous in lambda (trilinear's level
+    weight), never for a level or probe-count decision."""
+    bits = R.view(np.int32)
+    mb = out.view(np.int32)
     for k in range(n):
-        mb[k] = (bits[k] & _MANT) | _EXP0
+        b = bits[k]
+        up = _I32(_I32(b & _I32(_MANT32)) >= _I32(_SQRT2_BITS & _MANT32))  # m >= sqrt 2: use m / 2, e + 1
+        mb[k] = _I32(_I32(b & _I32(_MANT32)) | _I32(_EXP0_32 - (up << _I32(23))))
+    special = _I32(0)
     for k in range(n):
-        e = np.float64((bits[k] >> 52) - 1023)
+        b = bits[k]
+        up = _I32(_I32(b & _I32(_MANT32)) >= _I32(_SQRT2_BITS & _MANT32))
+        ex = _I32(b >> _I32(23))
+        special = _I32(special | _I32(ex == _I32(0)) | _I32(ex >= _I32(255)))  # zero, subnormal, inf (R >= 0)
+        e = np.float32(_I32(ex - _I32(127) + up))
         m = out[k]
-        z = (m - 1.0) / (m + 1.0)
+        z = (m - _F1) / (m + _F1)
         z2 = z * z
-        p = 1.0 + z2 * (1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (1.0 / 7.0 + z2 * (1.0 / 9.0 + z2 * (1.0 / 11.0)))))
-        out[k] = e + _INV_LN2x2 * z * p
-    for k in range(n):
-        r = R[k]
-        if not (r >= 1e-300 and r <= 1e300):
-            out[k] = math.log2(r) if r > 0.0 else -np.inf
+        out[k] = e + z * (_C1 + z2 * (_C3 + z2 * (_C5 + z2 * (_C7 + z2 * _C9))))
+    if special:
+        for k in range(n):
+            r = R[k]
+            if not (r >= _TINY32 and r < np.inf):
+                out[k] = np.float32(-np.inf) if not r > _F0 or r < _TINY32 else r  # 0, subnormal: -inf; inf: inf
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _fx_address(sk, tk, w, h, ms, mt, lim, W, I, e, k):
-    """Fixed-point fast path of sample k in level e (0 or 1) of a w x h level:
-    weights into W[2 e], W[2 e + 1] and the texel indices into I[4 e .. 4 e + 3];
-    returns how many of the two coordinates were beyond +-lim (then nonzero: the
-    block takes the general path)."""
-    x = (np.float64(sk) * w - 0.5) * _FXONE
-    y = (np.float64(tk) * h - 0.5) * _FXONE
-    xc = min(max(x, -lim), lim)
-    yc = min(max(y, -lim), lim)
-    X = np.int32(np.floor(xc))
-    Y = np.int32(np.floor(yc))
-    W[2 * e, k] = X & np.int32(_FXONE - 1)
-    W[2 * e + 1, k] = Y & np.int32(_FXONE - 1)
-    i0, i1 = _fx_axis(X, w, ms)
-    j0, j1 = _fx_axis(Y, h, mt)
-    wi = np.int32(w)
-    I[4 * e, k] = j0 * wi + i0
-    I[4 * e + 1, k] = j0 * wi + i1
-    I[4 * e + 2, k] = j1 * wi + i0
-    I[4 * e + 3, k] = j1 * wi + i1
-    return (xc != x) + (yc != y)
+def _lerp_bytes(Qb, k, c, a, b):
+    """Bilinear blend (float32, texel units) of channel c of the four RGBA8 words
+    of sample k, ``Qb`` the byte view of a (4, B) int32 block of words (reading
+    bytes keeps the loop 32-bit wide, so it vectorises; take the view once,
+    outside the loop)."""
+    q = 4 * k + c
+    return _lerp2(np.float32(Qb[0, q]), np.float32(Qb[1, q]), np.float32(Qb[2, q]), np.float32(Qb[3, q]), a, b)
 
 
 @numba.njit(cache=True, nogil=True)
-def _trilinear_u8_chunk(s, t, d, lam1, q16, qoff, lw, lh, lmask, ms, mt, out_i, lo, hi):
-    """Trilinear samples lo..hi-1 of an RGBA8 texture to uint8 output, in fixed
-    point on the 16-bit levels ``q16`` (see :func:`prepare_q16`), in blocks:
-    (1) lambda, the two levels and the level weight F = floor(frac(lambda)
-    2**11); (2) per level the texel indices (the reference's float64 floor and
-    wrap), the weights floor(frac 2**11) and the four 64-bit texels; (3) the
-    blend, exact in int64 and rounded once.  Error bound: each bilinear
-    weight is low by < 2**-11 (< 2 x 255 / 2048 = 0.25 level), F by < 2**-11
-    (< 255 / 2048 level), the 16-bit levels by <= 1/512 level: < 0.38 level
-    in all, so the output is within 1 level of the reference."""
+def _trilinear8_chunk(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i, lo, hi):
+    """Trilinear samples lo..hi-1 of an RGBA8 texture to uint8 output, every
+    level as RGBA8 words (:func:`prepare_u8_levels`: level 0 itself, the
+    others their float32 means rounded to the nearest level), in blocks:
+    (1) lambda = 0.5 log2(rho^2) in float32 (:func:`_log2_block32`), the two
+    levels and the level weight f = frac(lambda); (2) per level the weights
+    and the four texel addresses (float32 on power-of-two sides, exactly the
+    reference's texels and weights, :func:`_addresses32`; else the
+    reference's scalar float64 path) and the four words (gathers); (3) two
+    float32 bilinear blends of the bytes, their lerp by f, rounded once.
+    Error bound against the reference (exact float32 means): the rounded
+    levels are within 1/2 level, lambda's float32 error moves f by < 1e-6:
+    under 0.51 level before the final rounding, so within 1 level after it.
+    Returns the number of samples with a non-finite coordinate or
+    derivative (sampled as coordinate 0 and level 0: the caller raises)."""
     B = _BLOCK
     last = lw.shape[0] - 1
     one = d.shape[0] == 1
-    L0 = np.empty(B, np.int64)
-    L1 = np.empty(B, np.int64)
-    F = np.empty(B, np.int64)
-    W = np.empty((4, B), np.int64)
-    T = np.empty((8, B), np.int64)
-    I = np.empty((8, B), np.int32)
-    R = np.empty(B, np.float64)
-    Rm = np.empty(B, np.float64)
-    Ob = np.empty((2, B), np.int64)
-    lim = _FXLIM * _FXONE
-    allfast = True
+    pow2 = ms <= 1 and mt <= 1  # every level a power of two a side, repeat or clamp: the float32 addresses
     for lv in range(last + 1):
-        fs = ms == 1 or (ms == 0 and lmask[lv, 0] >= 0)
-        allfast = allfast and fs and (mt == 1 or (mt == 0 and lmask[lv, 1] >= 0))
+        pow2 = pow2 and lmask[lv, 0] >= 0 and lmask[lv, 1] >= 0
+    w0i = _I32(lw[0])
+    h0i = _I32(lh[0])
+    wf0 = np.float32(lw[0])
+    hf0 = np.float32(lh[0])
+    L0 = np.empty(B, np.int32)
+    L1 = np.empty(B, np.int32)
+    F = np.empty(B, np.float32)
+    R = np.empty(B, np.float32)
+    Rm = np.empty(B, np.float32)
+    A0 = np.empty(B, np.float32)
+    B0 = np.empty(B, np.float32)
+    A1 = np.empty(B, np.float32)
+    B1 = np.empty(B, np.float32)
+    I0 = np.empty((4, B), np.int32)
+    I1 = np.empty((4, B), np.int32)
+    Q0 = np.empty((4, B), np.int32)
+    Q1 = np.empty((4, B), np.int32)
+    nonfinite = 0
     for start in range(lo, hi, B):
         n = min(B, hi - start)
         sb = s[start:start + n]
         tb = t[start:start + n]
-        if not one:  # lambda = log2(rho) = 0.5 log2(rho^2), vectorised (see _log2_block)
+        if not one:  # (1) lambda = log2(rho) = 0.5 log2(rho^2), float32 and vectorised
             db = d[start:start + n]
+            nf = _I32(0)
             for k in range(n):
-                ux = np.float64(db[k, 0]) * lw[0]
-                vx = np.float64(db[k, 1]) * lh[0]
-                uy = np.float64(db[k, 2]) * lw[0]
-                vy = np.float64(db[k, 3]) * lh[0]
-                R[k] = max(ux * ux + vx * vx, uy * uy + vy * vy)
-            _log2_block(R, Rm, n)
-        for k in range(n):  # (1) levels
-            lam = lam1 if one else 0.5 * Rm[k]
-            if not lam > 0.0:
+                ux = np.float32(db[k, 0]) * wf0
+                vx = np.float32(db[k, 1]) * hf0
+                uy = np.float32(db[k, 2]) * wf0
+                vy = np.float32(db[k, 3]) * hf0
+                r0 = ux * ux + vx * vx
+                r1 = uy * uy + vy * vy
+                R[k] = r0 if r0 > r1 else r1
+                Rm[k] = r0 + r1  # NaN or an infinity in the row makes it so (or an overflow: rechecked below)
+            for k in range(n):  # a separate reduction loop: inside the one above it stopped its vectorisation
+                nf = _I32(nf | _I32(Rm[k] - Rm[k] != _F0))
+            if nf:
+                for k in range(n):
+                    if not (math.isfinite(db[k, 0]) and math.isfinite(db[k, 1]) and math.isfinite(db[k, 2])
+                            and math.isfinite(db[k, 3])):
+                        nonfinite += 1
+                        R[k] = _F1  # lambda 0: level 0, a valid level
+            _log2_block32(R, Rm, n)
+        for k in range(n):  # the levels
+            lam = np.float32(lam1) if one else _HALF * Rm[k]
+            if not lam > _F0:
                 L0[k] = 0
                 L1[k] = 0
-                F[k] = 0
+                F[k] = _F0
             else:
                 dl = np.floor(lam)
                 if dl >= last:
                     L0[k] = last
                     L1[k] = last
-                    F[k] = 0
+                    F[k] = _F0
                 else:
-                    L0[k] = np.int64(dl)
-                    L1[k] = np.int64(dl) + 1
-                    F[k] = min(np.int64((lam - dl) * _FXONE), np.int64(_FXONE - 1))
-        fast = False
-        if one:  # one pair of levels for the block: vectorised fixed-point addresses where exact
-            for e in range(2):
+                    L0[k] = _I32(dl)
+                    L1[k] = _I32(_I32(dl) + _I32(1))
+                    F[k] = lam - dl
+        fast = pow2
+        for e in range(2 if pow2 else 0):  # (2) addresses: float32, exact, vectorised
+            Ae = A0 if e == 0 else A1
+            Be = B0 if e == 0 else B1
+            Ie = I0 if e == 0 else I1
+            if one:
                 lv = L0[0] if e == 0 else L1[0]
-                w = lw[lv]
-                h = lh[lv]
-                ok = (ms == 1 or (ms == 0 and lmask[lv, 0] >= 0)) and (mt == 1 or (mt == 0 and lmask[lv, 1] >= 0))
-                if ok:
-                    bad = 0
-                    o = qoff[lv]
-                    for k in range(n):
-                        bad += _fx_address(sb[k], tb[k], w, h, ms, mt, lim, W, I, e, k)
-                    ok = bad == 0
-                    if ok:
-                        for m in range(4):
-                            for k in range(n):
-                                T[4 * e + m, k] = q16[np.uint64(o + I[4 * e + m, k])]
-                fast = ok if e == 0 else fast and ok
-        elif allfast:  # per-sample levels, every level repeat-by-mask or clamp: the same, gathering sides
-            fast = True
-            bad = 0
-            for e in range(2):
-                for k in range(n):
-                    lv = L0[k] if e == 0 else L1[k]
-                    bad += _fx_address(sb[k], tb[k], lw[lv], lh[lv], ms, mt, lim, W, I, e, k)
-                    Ob[e, k] = qoff[lv]
-            fast = bad == 0
-            if fast:
-                for e in range(2):
-                    for m in range(4):
-                        for k in range(n):
-                            T[4 * e + m, k] = q16[np.uint64(Ob[e, k] + I[4 * e + m, k])]
-        for k in range(n if not fast else 0):  # (2) texels of the two levels, general
+                fast = fast and _level_addresses32(sb, tb, None, n, lw[lv], lh[lv], w0i, h0i, ms, mt, Ae, Be, Ie)
+            else:
+                fast = fast and _level_addresses32(sb, tb, L0 if e == 0 else L1, n, 1, 1, w0i, h0i, ms, mt,
+                                                   Ae, Be, Ie)
+        for k in range(0 if fast else n):  # the general path: the reference's float64 scalar formula
+            sk = sb[k]
+            tk = tb[k]
+            if not (math.isfinite(sk) and math.isfinite(tk)):  # read as 0 (addresses stay in range), counted
+                nonfinite += 1
+                sk = sb[k] if math.isfinite(sk) else _F0
+                tk = tb[k] if math.isfinite(tk) else _F0
             for e in range(2):
                 lv = L0[k] if e == 0 else L1[k]
                 w = lw[lv]
-                i0, i1, a = _linear_axis(sb[k], w, ms, lmask[lv, 0])
-                j0, j1, b = _linear_axis(tb[k], lh[lv], mt, lmask[lv, 1])
-                W[2 * e, k] = min(np.int64(np.float64(a) * _FXONE), np.int64(_FXONE - 1))
-                W[2 * e + 1, k] = min(np.int64(np.float64(b) * _FXONE), np.int64(_FXONE - 1))
-                o = qoff[lv]
-                T[4 * e, k] = q16[o + j0 * w + i0]
-                T[4 * e + 1, k] = q16[o + j0 * w + i1]
-                T[4 * e + 2, k] = q16[o + j1 * w + i0]
-                T[4 * e + 3, k] = q16[o + j1 * w + i1]
+                i0, i1, a = _linear_axis(sk, w, ms, lmask[lv, 0])
+                j0, j1, b = _linear_axis(tk, lh[lv], mt, lmask[lv, 1])
+                Ae = A0 if e == 0 else A1
+                Be = B0 if e == 0 else B1
+                Ie = I0 if e == 0 else I1
+                Ae[k] = a
+                Be[k] = b
+                Ie[0, k] = np.int32(j0 * w + i0)
+                Ie[1, k] = np.int32(j0 * w + i1)
+                Ie[2, k] = np.int32(j1 * w + i0)
+                Ie[3, k] = np.int32(j1 * w + i1)
+        for e in range(2):  # the texel words (gathers)
+            Ie = I0 if e == 0 else I1
+            Qe = Q0 if e == 0 else Q1
+            Le = L0 if e == 0 else L1
+            if one:
+                o = woff[Le[0]]
+                for m in range(4):
+                    for k in range(n):
+                        Qe[m, k] = words[np.uint32(o + Ie[m, k])]
+            else:
+                for k in range(n):
+                    o = woff[Le[k]]
+                    Qe[0, k] = words[np.uint32(o + Ie[0, k])]
+                    Qe[1, k] = words[np.uint32(o + Ie[1, k])]
+                    Qe[2, k] = words[np.uint32(o + Ie[2, k])]
+                    Qe[3, k] = words[np.uint32(o + Ie[3, k])]
         ob = out_i[start:start + n]
-        for k in range(n):  # (3) blend: units of 2**-22 / 256 level per level, 2**-41 level after F
+        Q0b = Q0.view(np.uint8)
+        Q1b = Q1.view(np.uint8)
+        for k in range(n):  # (3) two bilinear blends and their lerp, rounded once
+            a0 = A0[k]
+            b0 = B0[k]
+            a1 = A1[k]
+            b1 = B1[k]
             f = F[k]
-            a0 = W[0, k]
-            b0 = W[1, k]
-            a1 = W[2, k]
-            b1 = W[3, k]
-            o = np.int64(0)
+            o = _I32(0)
             for c in range(4):
-                sh = 16 * c
-                v0 = _fx_lerp2((T[0, k] >> sh) & 65535, (T[1, k] >> sh) & 65535, (T[2, k] >> sh) & 65535,
-                               (T[3, k] >> sh) & 65535, a0, b0)
-                v1 = _fx_lerp2((T[4, k] >> sh) & 65535, (T[5, k] >> sh) & 65535, (T[6, k] >> sh) & 65535,
-                               (T[7, k] >> sh) & 65535, a1, b1)
-                r = (v0 << _FX) + (v1 - v0) * f
-                o |= ((r + (np.int64(1) << (3 * _FX + 7))) >> (3 * _FX + 8)) << (8 * c)
-            ob[k] = np.int32(o)
+                v0 = _lerp_bytes(Q0b, k, c, a0, b0)
+                v = v0 + f * (_lerp_bytes(Q1b, k, c, a1, b1) - v0)
+                o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
+            ob[k] = o
+    return nonfinite
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def trilinear_u8_kernel(s, t, d, lam1, q16, qoff, lw, lh, lmask, ms, mt, out_i):
-    """Trilinear of an RGBA8 texture to uint8 output (:func:`_trilinear_u8_chunk`),
-    in parallel chunks; ``lam1`` is lambda when ``d`` has one row."""
+def trilinear8_kernel(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i):
+    """Trilinear of an RGBA8 texture to uint8 output (:func:`_trilinear8_chunk`),
+    in parallel chunks; ``lam1`` is lambda when ``d`` has one row.  Returns
+    the number of samples with a non-finite input (the caller raises)."""
     P = s.shape[0]
-    for c in numba.prange((P + _CHUNK - 1) // _CHUNK):
-        _trilinear_u8_chunk(s, t, d, lam1, q16, qoff, lw, lh, lmask, ms, mt, out_i, c * _CHUNK,
-                            min(P, (c + 1) * _CHUNK))
+    nc = (P + _CHUNK - 1) // _CHUNK
+    bad = np.zeros(nc, np.int64)
+    for c in numba.prange(nc):
+        bad[c] = _trilinear8_chunk(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i, c * _CHUNK,
+                                   min(P, (c + 1) * _CHUNK))
+    return bad.sum()
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -911,34 +1043,30 @@ def prepare(texture):
     return data
 
 
-_Q16: dict = {}
+_U8L: dict = {}
 
 
-def prepare_q16(texture):
-    """Every level of an RGBA8 ``texture`` as 16-bit fixed point, one int64
-    word per texel (channel c in bits 16c..16c+15, value x as round(65280 x),
-    i.e. 1/256 level: level 0 exactly as byte x 256, the float32 means of the
-    levels below within 1/512 level), texel (u, v) of level k at ``qoff[k] +
-    v lw[k] + u``; cached per Texture like :func:`prepare`.  Returns
-    ``(q16, qoff)``; None for a float texture (its values are not in [0, 1])."""
-    if texture.levels[0].dtype != np.uint8:
+def prepare_u8_levels(texture):
+    """Every level of an RGBA8 ``texture`` as RGBA8 words (int32, little-endian
+    RGBA): level 0 as it is, level k >= 1 its float32 means rounded to the
+    nearest level (floor(255 x + 1/2), within 1/2 level), texel (u, v) of
+    level k at ``woff[k] + v lw[k] + u``; cached per Texture like
+    :func:`prepare`.  Returns ``(words, woff)``; None for a float texture or a
+    big-endian machine."""
+    if texture.levels[0].dtype != np.uint8 or not _LITTLE:
         return None
     key = id(texture)
-    hit = _Q16.get(key)
+    hit = _U8L.get(key)
     if hit is not None and hit[0]() is texture:
         return hit[1]
-    words = []
-    for k, lv in enumerate(texture.levels):
-        if k == 0:
-            q = lv.astype(np.int64) << 8
-        else:
-            q = np.rint(lv.astype(np.float64) * 65280.0).astype(np.int64)
-        q = q.reshape(-1, 4)
-        words.append(q[:, 0] | (q[:, 1] << 16) | (q[:, 2] << 32) | (q[:, 3] << 48))
-    qoff = np.zeros(len(words), np.int64)
-    qoff[1:] = np.cumsum([wd.size for wd in words])[:-1]
-    data = (np.ascontiguousarray(np.concatenate(words)), qoff)
-    _Q16[key] = (weakref.ref(texture, lambda _r, k=key: _Q16.pop(k, None)), data)
+    words = [np.ascontiguousarray(texture.levels[0]).view(np.int32).reshape(-1)]
+    for lv in texture.levels[1:]:
+        q = np.clip(np.floor(lv.astype(np.float32) * np.float32(255.0) + np.float32(0.5)), 0, 255)
+        words.append(np.ascontiguousarray(q.astype(np.uint8)).view(np.int32).reshape(-1))
+    woff = np.zeros(len(words), np.int64)
+    woff[1:] = np.cumsum([wd.size for wd in words])[:-1]
+    data = (np.ascontiguousarray(np.concatenate(words)), woff)
+    _U8L[key] = (weakref.ref(texture, lambda _r, k=key: _U8L.pop(k, None)), data)
     return data
 
 
@@ -953,16 +1081,29 @@ def modes(wrap):
     return WRAP_CODES[wrap[0]], WRAP_CODES[wrap[1]]
 
 
+def nonfinite(*arrays) -> bool:
+    """True when one of ``arrays`` (None skipped) holds a NaN or an infinity:
+    the scan that the paths whose kernels do not check for themselves run
+    first (a min and a max per array, as the stage boundary's)."""
+    return any(a is not None and a.size and not (np.isfinite(a.min()) and np.isfinite(a.max())) for a in arrays)
+
+
 class NumbaSampler:
-    """Base of the Numba backends: ``sample`` prepares the layout and calls :meth:`run`."""
+    """Base of the Numba backends: ``sample`` prepares the layout and calls
+    :meth:`run`, which returns True when it met a value that may be
+    non-finite (``checks_finite``: the stage boundary skips its scan and
+    names the argument only then, see workbench.stages.texture).  A path
+    whose kernel does not check calls :func:`nonfinite` first and, on True,
+    returns without sampling."""
 
     mipmapped = False
+    checks_finite = True
 
-    def sample(self, texture, s, t, derivs, wrap, out) -> None:
+    def sample(self, texture, s, t, derivs, wrap, out) -> bool:
         """Fill ``out`` (P >= 1, 4) from validated input (the stage boundary)."""
         if out.dtype == np.uint8 and not out.flags.c_contiguous:
             raise ValueError("out must be C-contiguous")
-        self.run(texture, prepare(texture), s, t, derivs, modes(wrap), outputs(out))
+        return bool(self.run(texture, prepare(texture), s, t, derivs, modes(wrap), outputs(out)))
 
-    def run(self, texture, lay, s, t, derivs, wrap, outs):  # pragma: no cover - overridden
+    def run(self, texture, lay, s, t, derivs, wrap, outs) -> bool:  # pragma: no cover - overridden
         raise NotImplementedError

@@ -14,4 +14,7 @@ class Numba(K.NumbaSampler):
     mipmapped = True
 
     def run(self, texture, lay, s, t, derivs, wrap, outs):
+        if K.nonfinite(s, t, derivs):
+            return True
         K.anisotropic_kernel(s, t, np.ascontiguousarray(derivs), *lay, *wrap, *outs)
+        return False

@@ -15,5 +15,8 @@ class Numba(K.NumbaSampler):
     mipmapped = True
 
     def run(self, texture, lay, s, t, derivs, wrap, outs):
+        if K.nonfinite(s, t, derivs):
+            return True
         lam1 = float(lod(texture, derivs[:1])[0])
         K.mip_kernel(True, s, t, np.ascontiguousarray(derivs), lam1, *lay, *wrap, *outs)
+        return False

@@ -12,4 +12,7 @@ class Numba(K.NumbaSampler):
     mipmapped = False
 
     def run(self, texture, lay, s, t, derivs, wrap, outs):
+        if K.nonfinite(s, t):
+            return True
         K.point_kernel(s, t, *lay, *wrap, *outs)
+        return False

@@ -44,7 +44,8 @@ float32.  Samples are float32 RGBA with RGBA8 texels read as ``value /
 Protocol of an implementation::
 
     mipmapped: bool                      # needs derivatives
-    sample(texture, s, t, derivs, wrap, out) -> None
+    checks_finite: bool                  # optional, default False (see below)
+    sample(texture, s, t, derivs, wrap, out) -> None | bool
 
 ``s``, ``t`` float32 or float64 (P,); ``derivs`` float32/float64 (P, 4)
 or (1, 4) (one row for every sample) holding ``ds/dx, dt/dx, ds/dy,
@@ -54,6 +55,18 @@ written completely.  The stage boundary :func:`sample` validates once;
 backends of one algorithm agree within ``TOLERANCE x max(1, max |texel|)``
 (float32 output: blending is float32, so the bound scales with the texel
 values of a float texture) or 1 level (uint8 output).
+
+Finiteness: the boundary rejects non-finite coordinates and derivatives.
+By default it scans them before sampling (a min and a max per array,
+about 2.5 ms per 4M coordinates and 9 ms for (4M, 4) derivatives on
+this machine).  An implementation that sets ``checks_finite = True``
+takes that scan over: it must stay memory-safe on any value (a
+non-finite one is sampled as some texel) and return True when it met a
+value that may be non-finite; the boundary then runs its exact scan,
+which raises :class:`~workbench.errors.InputError` naming the argument
+(a false alarm, e.g. an overflow of a finite sum, leaves the samples as
+they are).  The output is a fresh array, so nothing of the caller's is
+written when the call raises.
 
 Ties of the nearest level: for k >= 1 a footprint rho = fl(2^k sqrt 2)
 gives lambda == k + 1/2 exactly (log2's excess of about 1e-16 is below the
@@ -203,7 +216,7 @@ def nearest_level(lam: np.ndarray, n_levels: int) -> np.ndarray:
     return np.minimum(d, n_levels - 1).astype(np.int64)
 
 
-def _coords(name, a, p=None):
+def _coords(name, a, p=None, scan=True):
     a = np.asarray(a)
     if a.dtype not in (np.float32, np.float64):
         if a.dtype.kind in "iu" or a.dtype.kind == "f":
@@ -213,9 +226,14 @@ def _coords(name, a, p=None):
     a = np.ascontiguousarray(a)
     if a.ndim != 1 or (p is not None and a.shape[0] != p):
         raise InputError(name, f"must be 1-D with {p if p is not None else 'P'} entries, got shape {a.shape}")
-    if a.size and not (np.isfinite(a.min()) and np.isfinite(a.max())):  # NaN and inf show in min or max
-        raise InputError(name, "texture coordinates must be finite")
+    if scan:
+        _require_finite(name, a)
     return a
+
+
+def _require_finite(name, a, what="texture coordinates") -> None:
+    if a is not None and a.size and not (np.isfinite(a.min()) and np.isfinite(a.max())):  # NaN, inf show here
+        raise InputError(name, f"{what} must be finite")
 
 
 def check_wrap(wrap) -> tuple[str, str]:
@@ -236,8 +254,9 @@ def sample(impl, texture: Texture, s, t, derivs=None, wrap="repeat", dtype=np.fl
     or mismatched coordinates, a bad wrap mode, missing derivatives."""
     if not isinstance(texture, Texture):
         raise InputError("texture", f"must be a workbench.stages.texture.Texture, got {type(texture).__name__}")
-    s = _coords("s", s)
-    t = _coords("t", t, s.shape[0])
+    scan = not getattr(impl, "checks_finite", False)
+    s = _coords("s", s, scan=scan)
+    t = _coords("t", t, s.shape[0], scan=scan)
     wrap = check_wrap(wrap)
     dtype = np.dtype(dtype)
     if dtype not in (np.float32, np.uint8):
@@ -251,13 +270,17 @@ def sample(impl, texture: Texture, s, t, derivs=None, wrap="repeat", dtype=np.fl
         d = np.ascontiguousarray(d.reshape(1, 4) if d.shape == (4,) else d)
         if d.ndim != 2 or d.shape[1] != 4 or d.shape[0] not in (1, s.shape[0]):
             raise InputError("derivs", f"must be (P, 4) with P = {s.shape[0]}, or (4,), got {np.shape(derivs)}")
-        if d.size and not (np.isfinite(d.min()) and np.isfinite(d.max())):
-            raise InputError("derivs", "derivatives must be finite")
+        if scan or d.shape[0] == 1:
+            _require_finite("derivs", d, "derivatives")
     else:
         d = None
     out = np.empty((s.shape[0], 4), dtype)
     if s.shape[0]:
-        impl.sample(texture, s, t, d, wrap, out)
+        flagged = impl.sample(texture, s, t, d, wrap, out)
+        if flagged and not scan:  # the implementation met a value that may be non-finite: name it
+            _require_finite("s", s)
+            _require_finite("t", t)
+            _require_finite("derivs", d, "derivatives")
     return out
 
 
