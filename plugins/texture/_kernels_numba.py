@@ -308,29 +308,6 @@ def _pair32(i, n1, mode):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _address32(sk, tk, wi, hi, ms, mt, A, Bw, I, k):
-    """Sample k of :func:`_addresses32` on a wi x hi level (int32 powers of two);
-    returns 1 where a coordinate is beyond +-2**22 texels or not finite."""
-    x = sk * np.float32(wi)
-    y = tk * np.float32(hi)
-    xc = min(max(x, -_L32), _L32)
-    yc = min(max(y, -_L32), _L32)
-    fx = np.floor(xc - _HALF)
-    fy = np.floor(yc - _HALF)
-    A[k] = xc - (fx + _HALF)
-    Bw[k] = yc - (fy + _HALF)
-    i0, i1 = _pair32(_I32(fx), _I32(wi - _I32(1)), ms)
-    j0, j1 = _pair32(_I32(fy), _I32(hi - _I32(1)), mt)
-    r0 = _I32(j0 * wi)
-    r1 = _I32(j1 * wi)
-    I[0, k] = _I32(r0 + i0)
-    I[1, k] = _I32(r0 + i1)
-    I[2, k] = _I32(r1 + i0)
-    I[3, k] = _I32(r1 + i1)
-    return _I32(_I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
 def _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I):
     """Fast path of one block on power-of-two sides w, h, repeat or clamp: the
     weights into A, Bw and the texel indices v w + u of (j0,i0), (j0,i1),
@@ -343,12 +320,33 @@ def _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I):
     |v| >= 2**-29; below, both round to 1/2).  So texels and weights are the
     reference's, bit for bit (tests/test_texture_kernels.py).  Returns False
     where a coordinate is beyond +-2**22 texels or not finite (then the block
-    takes :func:`_general_addresses`)."""
+    takes :func:`_general_addresses`).  The loop body is written out here and
+    in :func:`_addresses32_levels` rather than shared through a per-sample
+    helper: that helper stopped LLVM vectorising the loop."""
+    wf = np.float32(w)
+    hf = np.float32(h)
     wi = _I32(w)
-    hi = _I32(h)
+    w1 = _I32(w - 1)
+    h1 = _I32(h - 1)
     bad = _I32(0)
     for k in range(n):
-        bad = _I32(bad | _address32(sb[k], tb[k], wi, hi, ms, mt, A, Bw, I, k))
+        x = sb[k] * wf
+        y = tb[k] * hf
+        xc = min(max(x, -_L32), _L32)
+        yc = min(max(y, -_L32), _L32)
+        bad = _I32(bad | _I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
+        fx = np.floor(xc - _HALF)
+        fy = np.floor(yc - _HALF)
+        A[k] = xc - (fx + _HALF)
+        Bw[k] = yc - (fy + _HALF)
+        i0, i1 = _pair32(_I32(fx), w1, ms)
+        j0, j1 = _pair32(_I32(fy), h1, mt)
+        r0 = _I32(j0 * wi)
+        r1 = _I32(j1 * wi)
+        I[0, k] = _I32(r0 + i0)
+        I[1, k] = _I32(r0 + i1)
+        I[2, k] = _I32(r1 + i0)
+        I[3, k] = _I32(r1 + i1)
     return bad == 0
 
 
@@ -361,8 +359,25 @@ def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
     bad = _I32(0)
     for k in range(n):
         lv = Le[k]
-        bad = _I32(bad | _address32(sb[k], tb[k], max(_I32(w0 >> lv), _I32(1)), max(_I32(h0 >> lv), _I32(1)),
-                                    ms, mt, A, Bw, I, k))
+        wi = max(_I32(w0 >> lv), _I32(1))
+        hi = max(_I32(h0 >> lv), _I32(1))
+        x = sb[k] * np.float32(wi)
+        y = tb[k] * np.float32(hi)
+        xc = min(max(x, -_L32), _L32)
+        yc = min(max(y, -_L32), _L32)
+        bad = _I32(bad | _I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
+        fx = np.floor(xc - _HALF)
+        fy = np.floor(yc - _HALF)
+        A[k] = xc - (fx + _HALF)
+        Bw[k] = yc - (fy + _HALF)
+        i0, i1 = _pair32(_I32(fx), _I32(wi - _I32(1)), ms)
+        j0, j1 = _pair32(_I32(fy), _I32(hi - _I32(1)), mt)
+        r0 = _I32(j0 * wi)
+        r1 = _I32(j1 * wi)
+        I[0, k] = _I32(r0 + i0)
+        I[1, k] = _I32(r0 + i1)
+        I[2, k] = _I32(r1 + i0)
+        I[3, k] = _I32(r1 + i1)
     return bad == 0
 
 
