@@ -79,6 +79,8 @@ import numpy as np
 
 from workbench.stages.texture import MAX_ANISOTROPY
 
+from ._levels import u8_level_words
+
 WRAP_CODES = {"repeat": 0, "clamp_to_edge": 1, "mirrored_repeat": 2}
 _TWO52 = 2.0 ** 52
 _ANISO_SLACK = 2.0 ** -16
@@ -1062,25 +1064,18 @@ _U8L: dict = {}
 
 
 def prepare_u8_levels(texture):
-    """Every level of an RGBA8 ``texture`` as RGBA8 words (int32, little-endian
-    RGBA): level 0 as it is, level k >= 1 its float32 means rounded to the
-    nearest level (floor(255 x + 1/2), within 1/2 level), texel (u, v) of
-    level k at ``woff[k] + v lw[k] + u``; cached per Texture like
-    :func:`prepare`.  Returns ``(words, woff)``; None for a float texture or a
-    big-endian machine."""
+    """Every level of an RGBA8 ``texture`` as RGBA8 words
+    (:func:`workbench_plugins.texture._levels.u8_level_words`: levels >= 1
+    rounded to the nearest level), cached per Texture like :func:`prepare`.
+    Returns ``(words, woff)``; None for a float texture or a big-endian
+    machine."""
     if texture.levels[0].dtype != np.uint8 or not _LITTLE:
         return None
     key = id(texture)
     hit = _U8L.get(key)
     if hit is not None and hit[0]() is texture:
         return hit[1]
-    words = [np.ascontiguousarray(texture.levels[0]).view(np.int32).reshape(-1)]
-    for lv in texture.levels[1:]:
-        q = np.clip(np.floor(lv.astype(np.float32) * np.float32(255.0) + np.float32(0.5)), 0, 255)
-        words.append(np.ascontiguousarray(q.astype(np.uint8)).view(np.int32).reshape(-1))
-    woff = np.zeros(len(words), np.int64)
-    woff[1:] = np.cumsum([wd.size for wd in words])[:-1]
-    data = (np.ascontiguousarray(np.concatenate(words)), woff)
+    data = u8_level_words(texture)
     _U8L[key] = (weakref.ref(texture, lambda _r, k=key: _U8L.pop(k, None)), data)
     return data
 

@@ -42,11 +42,13 @@ and a single row of derivatives (``(1, 4)``) has its lambda computed once
 on the host in float64 with :func:`workbench.stages.texture.lod`, the
 level(s) and blend weight chosen on the host (one level: the ``level`` or
 staged kernel; two: ``blend``).  Trilinear sampling of an RGBA8 texture to
-uint8 output runs the staged ``trilinear_q16_*`` kernel (:data:`TSTAGE`
-samples per work item) on a 16-bit copy of every level (:func:`pack_q16`,
-one uint64 per texel, about 11 MB for a 1024^2 texture), per-sample lambda
+uint8 output runs the staged ``trilinear_rgba8_*`` kernel (:data:`TSTAGE`
+samples per work item) on an RGBA8 copy of every level (:func:`pack_u8_levels`,
+one uint per texel, about 5.6 MB for a 1024^2 texture), per-sample lambda
 or the host's shared lambda where it is > 0 (lambda <= 0: the staged
-bilinear kernel); the trilinear sampler uploads those levels with the
+bilinear kernel); both staged kernels take a float32 address path where
+:func:`fast32` allows it (exact there, the Numba twins' path); the trilinear
+sampler uploads those levels with the
 texture (one upload, whatever the output dtype, so a later uint8 call is a
 cache hit), or as an upload of their own when another sampler made the entry.
 
@@ -79,6 +81,8 @@ import numpy as np
 from workbench import opencl as ocl
 from workbench.stages.texture import Texture, lod
 
+from ._levels import u8_level_words
+
 _HERE = Path(__file__).resolve().parent
 CL_FILE = _HERE / "sample.cl"
 WRAP_CODES = {"repeat": 0, "clamp_to_edge": 1, "mirrored_repeat": 2}
@@ -109,8 +113,8 @@ class _Entry:
     u8: bool
     scale: np.float32
     nbytes: int = field(default=0)
-    q16: Any = None        # (q16, qinfo, dinfo) buffers of an RGBA8 texture (device_texture's q16)
-    fresh: bool = True     # made by this call of device_texture (its q16 levels join this upload)
+    u8w: Any = None        # (words, qinfo, dinfo) buffers of an RGBA8 texture (device_texture's levels8)
+    fresh: bool = True     # made by this call of device_texture (its RGBA8 levels join this upload)
 
 
 _CACHE: dict[tuple[int, str], _Entry] = {}
@@ -150,21 +154,21 @@ def pack_levels(texture: Texture) -> tuple[np.ndarray, np.ndarray]:
     return packed, info
 
 
-def device_texture(kernels: ocl.Kernels, texture: Texture, q16: bool = False) -> _Entry:
+def device_texture(kernels: ocl.Kernels, texture: Texture, levels8: bool = False) -> _Entry:
     """The cached device copy of ``texture`` for the device in force (uploaded on a miss);
-    with ``q16`` (the trilinear sampler) an RGBA8 texture's entry also holds the 16-bit
-    levels of :func:`pack_q16`, uploaded with the texture on a miss (one upload), or as
-    an upload of their own when an entry made by another sampler lacks them."""
+    with ``levels8`` (the trilinear sampler) an RGBA8 texture's entry also holds the RGBA8
+    levels of :func:`pack_u8_levels`, uploaded with the texture on a miss (one upload), or
+    as an upload of their own when an entry made by another sampler lacks them."""
     import pyopencl as cl
 
     entry = _device_texture(kernels, texture, cl)
-    if q16 and entry.u8 and entry.q16 is None:
+    if levels8 and entry.u8 and entry.u8w is None:
         with _LOCK:
-            if entry.q16 is None:
+            if entry.u8w is None:
                 t0 = time.perf_counter()
-                arrays = pack_q16(texture)
+                arrays = pack_u8_levels(texture)
                 mf = cl.mem_flags
-                entry.q16 = tuple(cl.Buffer(kernels.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a)
+                entry.u8w = tuple(cl.Buffer(kernels.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a)
                                   for a in arrays)
                 nb = sum(a.nbytes for a in arrays)
                 entry.nbytes += nb
@@ -202,28 +206,19 @@ def _device_texture(kernels: ocl.Kernels, texture: Texture, cl) -> _Entry:
         return entry
 
 
-def pack_q16(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every level of an RGBA8 ``texture`` as 16-bit fixed point for the
-    ``trilinear_q16_*`` kernels: one uint64 per texel, channel c in bits
-    16c..16c+15 holding round(65280 x) (level 0 exactly byte x 256, the
-    float32 means of the levels below within 1/512 level), level k's texel
-    (u, v) at ``qinfo[k, 0] + v w + u``; ``qinfo`` (n_levels, 3) int64
-    (texel offset, width, height), ``dinfo`` (n_levels, 4) float64 (width,
-    height, 1 / (2 width), 1 / (2 height): the branch-free wrap's reciprocals)."""
-    words, qinfo, dinfo, pos = [], [], [], 0
-    for k, lv in enumerate(texture.levels):
-        h, w = lv.shape[:2]
-        if k == 0:
-            q = lv.astype(np.uint64) << np.uint64(8)
-        else:
-            q = np.rint(lv.astype(np.float64) * 65280.0).astype(np.uint64)
-        q = q.reshape(-1, 4)
-        words.append(q[:, 0] | (q[:, 1] << np.uint64(16)) | (q[:, 2] << np.uint64(32)) | (q[:, 3] << np.uint64(48)))
-        qinfo.append((pos, w, h))
-        dinfo.append((w, h, 1.0 / (2.0 * w), 1.0 / (2.0 * h)))
-        pos += h * w
-    return (np.ascontiguousarray(np.concatenate(words)), np.array(qinfo, np.int64),
-            np.array(dinfo, np.float64))
+def pack_u8_levels(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every level of an RGBA8 ``texture`` as RGBA8 words for the
+    ``trilinear_rgba8_*`` kernels (the Numba twin's layout,
+    :func:`workbench_plugins.texture._levels.u8_level_words`: levels >= 1
+    rounded to the nearest level), level k's texel (u, v) at ``qinfo[k, 0] + v
+    w + u``; ``qinfo`` (n_levels, 3) int64 (texel offset, width, height),
+    ``dinfo`` (n_levels, 4) float64 (width, height, 1 / (2 width), 1 / (2
+    height): the branch-free wrap's reciprocals)."""
+    words, woff = u8_level_words(texture)
+    sides = [lv.shape[:2] for lv in texture.levels]
+    qinfo = np.array([(o, w, h) for o, (h, w) in zip(woff, sides)], np.int64)
+    dinfo = np.array([(w, h, 1.0 / (2.0 * w), 1.0 / (2.0 * h)) for h, w in sides], np.float64)
+    return words.view(np.uint32), qinfo, dinfo
 
 
 def _drop(key, ref) -> None:
@@ -246,9 +241,31 @@ STAGE = 256
 TSTAGE = 128
 
 
-def _needs_exact(c: np.ndarray, n: int) -> bool:
-    """Whether some |c| n reaches EXACT_FROM (two reductions, no temporary)."""
-    return max(-float(c.min()), float(c.max())) * n >= EXACT_FROM
+def _nonfinite(a: np.ndarray) -> bool:
+    return bool(a.size) and not (np.isfinite(a.min()) and np.isfinite(a.max()))
+
+
+def _extent(c: np.ndarray) -> float:
+    """max |c| (two reductions, no temporary)."""
+    return max(-float(c.min()), float(c.max()))
+
+
+#: |s w| and |t h| below this (with float32 coordinates, power-of-two sides, repeat or clamp):
+#: the staged kernels' float32 address path is exact (see ADDRESS32 in sample.cl).
+FAST32_BELOW = 2.0 ** 22
+
+
+def fast32(texture: Texture, s: np.ndarray, rs: float, rt: float, wrap, every_level: bool) -> bool:
+    """Whether the staged kernels may take their float32 address path: float32
+    coordinates, repeat or clamp_to_edge on both axes, level 0's (or, with
+    ``every_level``, every level's) sides powers of two, and max |s| w, max |t|
+    h below :data:`FAST32_BELOW` (``rs``, ``rt`` the extents of s and t)."""
+    if s.dtype != np.float32 or any(m not in ("repeat", "clamp_to_edge") for m in wrap):
+        return False
+    levels = texture.levels if every_level else texture.levels[:1]
+    if any(n & (n - 1) for lv in levels for n in lv.shape[:2]):
+        return False
+    return rs * texture.width < FAST32_BELOW and rt * texture.height < FAST32_BELOW
 
 
 class Sampler:
@@ -256,6 +273,7 @@ class Sampler:
 
     kind = "point"
     mipmapped = False
+    checks_finite = True  # see sample(): the extents of s and t, and the kernels' flag for derivatives
     name = "texture/point@opencl"
 
     def __init__(self):
@@ -268,16 +286,23 @@ class Sampler:
         """Build (or load) the fast program now, outside any timing."""
         self.kernels._current()
 
-    def sample(self, texture: Texture, s, t, derivs, wrap, out) -> None:
+    def sample(self, texture: Texture, s, t, derivs, wrap, out) -> bool:
         """Write the samples of ``texture`` at (s, t) into ``out`` (the protocol of
-        :mod:`workbench.stages.texture`; inputs validated by its ``sample``)."""
-        exact = _needs_exact(s, texture.width) or _needs_exact(t, texture.height)
+        :mod:`workbench.stages.texture`; inputs validated by its ``sample`` except
+        finiteness, ``checks_finite``): returns True, without sampling, when s or t
+        holds a NaN or an infinity (their extents, computed anyway, show it) or
+        per-sample derivatives do (the trilinear RGBA8 kernel's flag, else a scan
+        first), so that the boundary names the argument."""
+        rs, rt = _extent(s), _extent(t)  # max |s|, max |t| (two reductions each, no temporary); NaN shows
+        if not (math.isfinite(rs) and math.isfinite(rt)):
+            return True
+        exact = rs * texture.width >= EXACT_FROM or rt * texture.height >= EXACT_FROM
         k = self.exact_kernels if exact else self.kernels
         k._current()  # build / load the program before the timing starts
         t0 = time.perf_counter()
         before = UPLOADS.seconds
-        tex = device_texture(k, texture, q16=self.kind == "trilinear")
-        q16 = tex.q16 if self.kind == "trilinear" and out.dtype == np.uint8 else None
+        tex = device_texture(k, texture, levels8=self.kind == "trilinear")
+        u8w = tex.u8w if self.kind == "trilinear" and out.dtype == np.uint8 else None
         upload = UPLOADS.seconds - before
         t1 = time.perf_counter()
         if s.dtype != t.dtype:
@@ -295,14 +320,20 @@ class Sampler:
         args = [sb, tb, tex.buf, tex.info, tex.scale,
                 np.int32(WRAP_CODES[wrap[0]]), np.int32(WRAP_CODES[wrap[1]]), ob]
         n_items, local = P, None
+        flagb = None  # the trilinear RGBA8 kernel's non-finite-derivative flag
         staged = tex.u8 and self.kind == "bilinear"
         if self.kind == "point" or (self.kind == "bilinear" and not staged):
             kernel = getattr(k, f"{self.kind}_{c}_{tn}_{on}")
-        elif q16 is not None and derivs.shape[0] > 1:  # RGBA8 to uint8, per-sample lambda: staged, 16-bit
-            kernel = getattr(k, f"trilinear_q16_{c}_{_suffix(derivs.dtype)}")
-            args = [sb, tb, *q16, *args[5:]] + [ocl.wrap_host(ctx, derivs, writable=False),
-                                                np.int32(tex.n_levels), np.int32(0), np.float64(0.0), np.int64(P)]
+        elif u8w is not None and derivs.shape[0] > 1:  # RGBA8 to uint8, per-sample lambda: staged, RGBA8 levels
+            kernel = getattr(k, f"trilinear_rgba8_{c}_{_suffix(derivs.dtype)}")
+            flag = np.zeros(1, np.int32)
+            flagb = ocl.wrap_host(ctx, flag)
+            args = [sb, tb, *u8w, *args[5:]] + [ocl.wrap_host(ctx, derivs, writable=False),
+                                                np.int32(tex.n_levels), np.int32(0), np.float64(0.0), np.int64(P),
+                                                np.int32(fast32(texture, s, rs, rt, wrap, every_level=True)), flagb]
             n_items, local = -(-P // TSTAGE), 1
+        elif self.kind == "trilinear" and derivs.shape[0] > 1 and _nonfinite(derivs):
+            return True
         elif self.kind == "trilinear" and derivs.shape[0] > 1:
             kernel = getattr(k, f"trilinear_{c}_{_suffix(derivs.dtype)}_{tn}_{on}")
             args += [ocl.wrap_host(ctx, derivs, writable=False), np.int32(tex.n_levels)]
@@ -310,10 +341,13 @@ class Sampler:
             lam = float(lod(texture, derivs)[0])
             last = tex.n_levels - 1
             d = math.floor(lam) if lam > 0 and lam != math.inf else 0
-            if q16 is not None and lam > 0:  # RGBA8 to uint8 beyond level 0: staged, 16-bit
-                kernel = getattr(k, f"trilinear_q16_{c}_{_suffix(derivs.dtype)}")
-                args = [sb, tb, *q16, *args[5:]] + [ocl.wrap_host(ctx, derivs, writable=False),
-                                                    np.int32(tex.n_levels), np.int32(1), np.float64(lam), np.int64(P)]
+            if u8w is not None and lam > 0:  # RGBA8 to uint8 beyond level 0: staged, RGBA8 levels
+                kernel = getattr(k, f"trilinear_rgba8_{c}_{_suffix(derivs.dtype)}")
+                flag = np.zeros(1, np.int32)
+                flagb = ocl.wrap_host(ctx, flag)
+                args = [sb, tb, *u8w, *args[5:]] + [ocl.wrap_host(ctx, derivs, writable=False),
+                                                    np.int32(tex.n_levels), np.int32(1), np.float64(lam), np.int64(P),
+                                                    np.int32(fast32(texture, s, rs, rt, wrap, every_level=True)), flagb]
                 n_items, local = -(-P // TSTAGE), 1
             elif lam > 0 and d < last:
                 kernel = getattr(k, f"blend_{c}_{tn}_{on}")
@@ -325,12 +359,16 @@ class Sampler:
                 args.append(np.int32(last if lam > 0 else 0))
         if staged:  # the staged RGBA8 bilinear kernel: STAGE samples per work item
             kernel = getattr(k, f"bilinear_rgba8_{c}_{on}")
-            args.append(np.int64(P))
+            args += [np.int64(P), np.int32(fast32(texture, s, rs, rt, wrap, every_level=False))]
             n_items, local = -(-P // STAGE), 1
         t2 = time.perf_counter()
         ocl.run(kernel, queue, n_items, *args, local=local)
         t3 = time.perf_counter()
         ocl.sync_host(queue, ob, out)
+        flagged = False
+        if flagb is not None:
+            ocl.sync_host(queue, flagb, flag)
+            flagged = bool(flag[0])
         if out is not target:
             target[...] = out
         t4 = time.perf_counter()
@@ -339,3 +377,4 @@ class Sampler:
         if self._first:
             ocl.COUNTERS.first_calls[self.name] = t4 - t0
             self._first = False
+        return flagged

@@ -66,9 +66,9 @@
  *   trilinear_<C>_<D>_<T>_<O>  per-sample lambda from derivatives of type D,
  *                          always two bilinear samples (k1 = k0, f = 0 for the
  *                          single-level cases: lo + 0 (hi - lo) is lo exactly);
- *   trilinear_q16_<C>_<D>  the staged hot path of an RGBA8 texture to uint8
+ *   trilinear_rgba8_<C>_<D>  the staged hot path of an RGBA8 texture to uint8
  *                          output (TSTAGE samples per work item, work-groups of
- *                          one) on the host's 16-bit copy of every level:
+ *                          one) on the host's RGBA8 copy of every level:
  *                          per-sample lambda, or the host's shared lambda > 0.
  * Wrap modes: 0 repeat, 1 clamp_to_edge, 2 mirrored_repeat. */
 
@@ -310,6 +310,35 @@ __kernel void trilinear_##CN##_##DN##_##TN##_##ON(__global const CT *restrict s,
  * them, so no clamp), float output scale x v.  Run with work-groups of one. */
 #define STAGE 256
 
+/* The float32 address path of the staged kernels, where the host found every
+ * side a power of two, the wrap modes repeat or clamp_to_edge, the coordinates
+ * float32 and |s w|, |t h| < 2^22: v = s w is then exact in float32 (a
+ * power-of-two scaling), i = floor(v - 1/2) is exact (v - 1/2 is exact for
+ * |v| >= 1/2, and below its rounding cannot cross an integer) and so is the
+ * weight v - (i + 1/2), rounded once: the same texels and float32 weights as
+ * the double path and the Numba twin's _addresses32, bit for bit.  Floor by
+ * truncation corrected for negative values (PoCL's floor() is a call). */
+INLINE int ifloorf(float x)
+{
+    const int i = (int)x;
+    return i - ((float)i > x ? 1 : 0);
+}
+INLINE int wrap_and(int i, int n1) { return i & n1; }                            /* repeat, n = n1 + 1 a power of two */
+INLINE int wrap_clamp(int i, int n1) { return i < 0 ? 0 : (i > n1 ? n1 : i); }   /* clamp_to_edge */
+#define WRAP2_S(i, n1) (ws == WRAP_REPEAT ? wrap_and(i, n1) : wrap_clamp(i, n1))
+#define WRAP2_T(i, n1) (wt == WRAP_REPEAT ? wrap_and(i, n1) : wrap_clamp(i, n1))
+/* Sample start + k on a W x H level at texel offset OFF: weights into AO, BO, addresses into the I's. */
+#define ADDRESS32(S, T, W, H, W1, H1, WRAPS, WRAPT, OFF, AO, BO, I00O, I10O, I01O, I11O)             \
+    {                                                                                                 \
+        const float x_ = (float)S[start + k] * (float)(W), y_ = (float)T[start + k] * (float)(H);      \
+        const int i_ = ifloorf(x_ - 0.5f), j_ = ifloorf(y_ - 0.5f);                                   \
+        AO = x_ - ((float)i_ + 0.5f);                                                                 \
+        BO = y_ - ((float)j_ + 0.5f);                                                                 \
+        const int i0_ = WRAPS(i_, W1), i1_ = WRAPS(i_ + 1, W1);                                       \
+        const int r0_ = (OFF) + WRAPT(j_, H1) * (W), r1_ = (OFF) + WRAPT(j_ + 1, H1) * (W);           \
+        I00O = r0_ + i0_; I10O = r0_ + i1_; I01O = r1_ + i0_; I11O = r1_ + i1_;                       \
+    }
+
 /* i mod n2 in [0, n2) for |i| < 2^30 without a division: q from the double
  * reciprocal is floor(i / n2) or one off (the error of i x inv is below 2^-22),
  * corrected by two selects. */
@@ -334,7 +363,8 @@ INLINE int wrap_select(int i, int n, int mode, double inv2n)
 #define STAGED_KERNEL(CN, CT, ON)                                                                     \
 __kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global const CT *restrict t, \
                                          TEXARGS, const float scale, const int ws, const int wt,      \
-                                         __global OUT_##ON *restrict out, const long n)               \
+                                         __global OUT_##ON *restrict out, const long n,               \
+                                         const int fast32)                                            \
 {                                                                                                     \
     const long start = get_global_id(0) * STAGE;                                                      \
     const int m = (int)min((long)STAGE, n - start);                                                   \
@@ -344,6 +374,19 @@ __kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global
     float A[STAGE], B[STAGE];                                                                         \
     int I00[STAGE], I10[STAGE], I01[STAGE], I11[STAGE];                                               \
     uint Q00[STAGE], Q10[STAGE], Q01[STAGE], Q11[STAGE];                                              \
+    if (fast32) {                  /* float32 addresses (see ADDRESS32); the wrap pair unswitched */   \
+        const int w1 = w - 1, h1 = h - 1;                                                             \
+        if (ws == WRAP_REPEAT && wt == WRAP_REPEAT) {                                                 \
+            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_and, wrap_and, 0,        \
+                                          A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
+        } else if (ws == WRAP_CLAMP && wt == WRAP_CLAMP) {                                            \
+            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_clamp, wrap_clamp, 0,    \
+                                          A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
+        } else {                                                                                      \
+            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, WRAP2_S, WRAP2_T, 0,          \
+                                          A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
+        }                                                                                             \
+    } else                                                                                            \
     for (int k = 0; k < m; ++k) {                                                                     \
         const double x = reduce_coord((double)s[start + k] * fw - 0.5, w, ws);                        \
         const double y = reduce_coord((double)t[start + k] * fh - 0.5, h, wt);                        \
@@ -379,118 +422,113 @@ STAGED_KERNEL(f32, float, f32)
 STAGED_KERNEL(f64, double, u8)
 STAGED_KERNEL(f64, double, f32)
 
-/* trilinear_q16: trilinear of an RGBA8 texture to uint8 output, staged like
+/* trilinear_rgba8: trilinear of an RGBA8 texture to uint8 output, staged like
  * bilinear_rgba8 (TSTAGE samples per work item, work-groups of one) on the
- * host's 16-bit copy of every level (_opencl.py `device_q16`: one ulong per
- * texel, channel c in bits 16c..16c+15 holding round(65280 x), so level 0 is
- * byte x 256 exactly and the float32 means of the levels below are within
- * 1/512 level), so every level is read alike (no RGBA8 / float branch):
- * (1) lambda (the shared `lam1` when `one`, else 1/2 log2 of the larger
- * squared length, as lod_row), the levels k0, k1 and the blend weight f, as
- * the trilinear kernel; (2) per level the coordinates in double, weights
- * a, b (float32) and the wrapped addresses (wrap_select, per-level doubles
- * 1 / 2n from `dinfo`); (3) the eight gathers; (4) the blends in float32 in
- * units of 1/256 level, lerp form, and the store floor(v / 256 + 1/2),
- * clamped.  The level's fields are hoisted out of the loop where one
- * lambda serves every sample, and repeat on power-of-two sides wraps by masks
- * (loops unswitched by hand: PoCL kept the selects).  Error against the
- * reference's float32 path, before the rounding: the 16-bit levels <= 1/512
- * level, lambda from log2_poly (< 1.6e-7, times at most 255 levels through f)
- * and float32 rounding (about 1e-5 level), so the uint8 output is within one
- * level (the stage's tolerance); not bit-identical to the Numba twin's
- * fixed-point path (11-bit weights). */
+ * host's RGBA8 copy of every level (_opencl.py `pack_u8_levels`, the Numba
+ * twin's layout, workbench_plugins.texture._levels: level 0 as it is, the
+ * float32 means of the levels below rounded to the nearest level), as the
+ * Numba twin's _trilinear8_chunk: (1) lambda in float32 (the shared `lam1`
+ * when `one`, else 1/2 log2f_poly of the larger squared length), the levels
+ * k0, k1 and the weight f = frac(lambda); (2) per level the weights a, b and
+ * the four texel addresses, in float32 where the host set `fast32` (every
+ * level a power of two a side, repeat or clamp, float32 coordinates within
+ * 2^22 texels: ADDRESS32, exact), else in double with the branch-free wrap
+ * (wrap_select, per-level reciprocals 1 / 2n from `dinfo`); (3) the eight
+ * gathers; (4) two float32 bilinear blends in texel units, lerp form, their
+ * lerp by f, and the store floor(v + 1/2) by truncation.  Error against the
+ * reference, before the rounding: the rounded levels <= 1/2 level, lambda's
+ * float32 error moves f by about 1e-6 (times at most 255 levels), float32
+ * blending about 1e-5 level: within one level after the rounding (the
+ * stage's tolerance). */
 #define TSTAGE 128
 
-/* log2(r) for r in [1e-300, 1e300] without a library call (PoCL's double log2()
- * was 40 % of this kernel): r = 2^e m, m in [1, 2), from the bits; log2 m =
- * (2 / ln 2) atanh(z), z = (m - 1) / (m + 1) in [0, 1/3], by its series to z^11
- * (error measured below 1.6e-7 over 1e-300..1e300, as the Numba twin's
- * _log2_block).  Used only for the
- * trilinear lambda, where the output is continuous in lambda (an error of 1e-7
- * moves a blend by 1e-7 x 255 levels); other r take log2() (see the kernel). */
-INLINE double log2_poly(double r)
+/* log2(r) in float32 for normal r without a library call, as the Numba twin's
+ * _log2_block32: r = 2^e m with m in [sqrt(1/2), sqrt(2)) from the bits,
+ * log2 m = (2 / ln 2) atanh(z), z = (m - 1) / (m + 1), by its series to z^9
+ * (truncation < 1e-9; float32 rounding dominates); 0 and subnormals give
+ * -inf, inf gives inf.  Used only for the trilinear lambda, where the output
+ * is continuous in lambda. */
+INLINE float log2f_poly(float r)
 {
-    const long bits = as_long(r);
-    const double e = (double)((bits >> 52) - 1023);
-    const double mant = as_double((bits & 0xFFFFFFFFFFFFFL) | 0x3FF0000000000000L);
-    const double z = (mant - 1.0) / (mant + 1.0), z2 = z * z;
-    const double p = 1.0 + z2 * (1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (1.0 / 7.0 + z2 * (1.0 / 9.0 + z2 * (1.0 / 11.0)))));
-    return e + (2.0 / M_LN2) * z * p;
+    const int bits = as_int(r);
+    const int mant = bits & 0x7FFFFF;
+    const int up = mant >= (0x3FB504F3 & 0x7FFFFF);
+    const int ex = bits >> 23;
+    const float m = as_float(mant | ((127 - up) << 23));
+    const float e = (float)(ex - 127 + up);
+    const float z = (m - 1.0f) / (m + 1.0f), z2 = z * z;
+    const float c1 = (float)(2.0 / M_LN2), c3 = (float)(2.0 / (3.0 * M_LN2)), c5 = (float)(2.0 / (5.0 * M_LN2));
+    const float c7 = (float)(2.0 / (7.0 * M_LN2)), c9 = (float)(2.0 / (9.0 * M_LN2));
+    const float v = e + z * (c1 + z2 * (c3 + z2 * (c5 + z2 * (c7 + z2 * c9))));
+    return ex == 0 ? -INFINITY : (ex >= 255 ? INFINITY : v);
 }
 
-/* repeat on a power-of-two side n: i mod n by the mask n - 1 (wrap_select's signature). */
-INLINE int wrap_mask(int i, int n, int mode, double inv2n) { return i & (n - 1); }
-
-#define TRIQ_KERNEL(CN, CT, DN, DT)                                                                   \
-__kernel void trilinear_q16_##CN##_##DN(__global const CT *restrict s, __global const CT *restrict t, \
-                                  __global const ulong *restrict q16, __global const long *restrict qinfo, \
+#define TRI8_KERNEL(CN, CT, DN, DT)                                                                   \
+__kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __global const CT *restrict t, \
+                                  __global const uint *restrict words, __global const long *restrict qinfo, \
                                   __global const double *restrict dinfo, const int ws, const int wt,  \
                                   __global uint *restrict out, __global const DT *restrict derivs,    \
-                                  const int n_levels, const int one, const double lam1, const long n) \
+                                  const int n_levels, const int one, const double lam1, const long n, \
+                                  const int fast32, __global int *restrict nonfinite)                 \
 {                                                                                                     \
     const long start = get_global_id(0) * TSTAGE;                                                     \
     const int m = (int)min((long)TSTAGE, n - start);                                                  \
     const int last = n_levels - 1;                                                                    \
-    const double w0 = dinfo[0], h0 = dinfo[1];                                                        \
-    float F[TSTAGE], A[2][TSTAGE], B[2][TSTAGE];                                                      \
+    const int w0 = (int)qinfo[1], h0 = (int)qinfo[2];                                                 \
+    const float w0f = (float)w0, h0f = (float)h0;                                                     \
+    float F[TSTAGE], A[2][TSTAGE], B[2][TSTAGE], LAM[TSTAGE];                                         \
     int K[2][TSTAGE], I[8][TSTAGE];                                                                   \
-    double LAM[TSTAGE], R2[TSTAGE];                                                                   \
-    ulong Q[8][TSTAGE];                                                                               \
+    uint Q[8][TSTAGE];                                                                                \
     if (one) {                                                                                        \
-        for (int k = 0; k < m; ++k) LAM[k] = lam1;                                                    \
+        for (int k = 0; k < m; ++k) LAM[k] = (float)lam1;                                             \
     } else {                                                                                          \
+        int bad = 0;                                                                                  \
         for (int k = 0; k < m; ++k) {                                                                 \
             const long p = start + k;                                                                 \
-            const double ux = (double)derivs[4 * p] * w0, vx = (double)derivs[4 * p + 1] * h0;        \
-            const double uy = (double)derivs[4 * p + 2] * w0, vy = (double)derivs[4 * p + 3] * h0;    \
-            const double rx2 = ux * ux + vx * vx, ry2 = uy * uy + vy * vy;                            \
-            R2[k] = rx2 > ry2 ? rx2 : ry2;                                                            \
-            LAM[k] = 0.5 * log2_poly(R2[k]);                                                          \
+            const float ux = (float)derivs[4 * p] * w0f, vx = (float)derivs[4 * p + 1] * h0f;         \
+            const float uy = (float)derivs[4 * p + 2] * w0f, vy = (float)derivs[4 * p + 3] * h0f;     \
+            const float rx2 = ux * ux + vx * vx, ry2 = uy * uy + vy * vy;                             \
+            LAM[k] = 0.5f * log2f_poly(rx2 > ry2 ? rx2 : ry2);                                        \
+            const float q = rx2 + ry2;   /* NaN or inf in the row make it so (or an overflow) */      \
+            bad |= q - q != 0.0f;                                                                     \
         }                                                                                             \
-        for (int k = 0; k < m; ++k) {            /* zero, subnormal, huge, inf: the library log2 */   \
-            const double r2 = R2[k];                                                                  \
-            if (!(r2 >= 1e-300 && r2 <= 1e300)) LAM[k] = r2 == 0.0 ? -INFINITY : 0.5 * log2(r2);      \
-        }                                                                                             \
+        if (bad) nonfinite[0] = 1;       /* the host rechecks exactly and names the argument */       \
     }                                                                                                 \
     for (int k = 0; k < m; ++k) {                                                                     \
-        const double lam = LAM[k];                                                                    \
-        const double d = (double)ifloor(lam > 0.0 ? (lam < (double)last ? lam : (double)last) : 0.0); \
-        const int between = lam > 0.0 && d < (double)last;                                            \
-        const int k0 = lam > 0.0 ? (between ? (int)d : last) : 0;                                     \
-        K[0][k] = k0;                                                                                 \
-        K[1][k] = between ? k0 + 1 : k0;                                                              \
-        F[k] = between ? (float)(lam - d) : 0.0f;                                                     \
+        const float lam = LAM[k];                                                                     \
+        const int d = lam > 0.0f ? (lam < (float)last ? ifloorf(lam) : last) : 0;                     \
+        const int between = lam > 0.0f && d < last;                                                   \
+        K[0][k] = d;                                                                                  \
+        K[1][k] = between ? d + 1 : d;                                                                \
+        F[k] = between ? lam - (float)d : 0.0f;                                                       \
     }                                                                                                 \
     for (int e = 0; e < 2; ++e) {                                                                     \
-        if (one) {              /* one pair of levels: the level's fields hoisted out of the loop */  \
-            const int lv = K[e][0], wl = (int)qinfo[3 * lv + 1], hl = (int)qinfo[3 * lv + 2];        \
-            if (ws == WRAP_REPEAT && wt == WRAP_REPEAT && !(wl & (wl - 1)) && !(hl & (hl - 1))) {     \
-                for (int k = 0; k < m; ++k) { TRIQ_ADDRESS(wrap_mask) }       /* repeat by masks */   \
-            } else {                                                                                  \
-                for (int k = 0; k < m; ++k) { TRIQ_ADDRESS(wrap_select) }                             \
+        if (fast32 && one) {       /* one level for the block: its fields hoisted, float32 addresses */ \
+            const int lv = K[e][0], off = (int)qinfo[3 * lv], wl = (int)qinfo[3 * lv + 1];           \
+            const int hl = (int)qinfo[3 * lv + 2], w1 = wl - 1, h1 = hl - 1;                          \
+            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, off,      \
+                                          A[e][k], B[e][k], I[4 * e][k], I[4 * e + 1][k],             \
+                                          I[4 * e + 2][k], I[4 * e + 3][k]) }                         \
+        } else if (fast32) {       /* a level per sample: sides max(w0 >> k, 1) by shifts */           \
+            for (int k = 0; k < m; ++k) {                                                             \
+                const int lv = K[e][k], off = (int)qinfo[3 * lv];                                     \
+                const int wl = max(w0 >> lv, 1), hl = max(h0 >> lv, 1), w1 = wl - 1, h1 = hl - 1;     \
+                ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, off, A[e][k], B[e][k], I[4 * e][k], \
+                          I[4 * e + 1][k], I[4 * e + 2][k], I[4 * e + 3][k])                          \
             }                                                                                         \
         } else {                                                                                      \
-            int pow2 = ws == WRAP_REPEAT && wt == WRAP_REPEAT;          /* every level repeat by masks */ \
-            for (int lv = 0; lv <= last; ++lv) {                                                      \
-                const int wl = (int)qinfo[3 * lv + 1], hl = (int)qinfo[3 * lv + 2];                   \
-                pow2 = pow2 && !(wl & (wl - 1)) && !(hl & (hl - 1));                                  \
-            }                                                                                         \
-            if (pow2) {                                                                               \
-                for (int k = 0; k < m; ++k) { const int lv = K[e][k]; TRIQ_ADDRESS(wrap_mask) }      \
-            } else {                                                                                  \
-                for (int k = 0; k < m; ++k) { const int lv = K[e][k]; TRIQ_ADDRESS(wrap_select) }    \
-            }                                                                                         \
+            for (int k = 0; k < m; ++k) { const int lv = K[e][k]; TRI8_ADDRESS(wrap_select) }        \
         }                                                                                             \
     }                                                                                                 \
     for (int c = 0; c < 8; ++c)                                                                       \
-        for (int k = 0; k < m; ++k) Q[c][k] = q16[I[c][k]];                                           \
+        for (int k = 0; k < m; ++k) Q[c][k] = words[I[c][k]];                                         \
     for (int k = 0; k < m; ++k) {                                                                     \
         const float a0 = A[0][k], b0 = B[0][k], a1 = A[1][k], b1 = B[1][k], f = F[k];                 \
-        out[start + k] = QSTORE(0) | (QSTORE(16) << 8) | (QSTORE(32) << 16) | (QSTORE(48) << 24);     \
+        out[start + k] = T8STORE(0) | (T8STORE(8) << 8) | (T8STORE(16) << 16) | (T8STORE(24) << 24);  \
     }                                                                                                 \
 }
-/* Stage (2) for sample k of level lv (e: first or second level). */
-#define TRIQ_ADDRESS(WRAP)                                                                            \
+/* Stage (2) in double for sample k of level lv (e: first or second level). */
+#define TRI8_ADDRESS(WRAP)                                                                            \
             const int off = (int)qinfo[3 * lv], w = (int)qinfo[3 * lv + 1], h = (int)qinfo[3 * lv + 2]; \
             const double fw = dinfo[4 * lv], fh = dinfo[4 * lv + 1];                                  \
             const double iw = dinfo[4 * lv + 2], ih = dinfo[4 * lv + 3];                              \
@@ -503,24 +541,17 @@ __kernel void trilinear_q16_##CN##_##DN(__global const CT *restrict s, __global 
             const int r0 = off + WRAP(j, h, wt, ih) * w, r1 = off + WRAP(j + 1, h, wt, ih) * w;       \
             I[4 * e][k] = r0 + i0; I[4 * e + 1][k] = r0 + i1;                                         \
             I[4 * e + 2][k] = r1 + i0; I[4 * e + 3][k] = r1 + i1;
-#define QCH(c, sh) ((float)((uint)(Q[c][k] >> (sh)) & 65535u))
-#define QBLEND(sh)                                                                                    \
-    lerp1(lerp1(lerp1(QCH(0, sh), QCH(1, sh), a0), lerp1(QCH(2, sh), QCH(3, sh), a0), b0),            \
-          lerp1(lerp1(QCH(4, sh), QCH(5, sh), a1), lerp1(QCH(6, sh), QCH(7, sh), a1), b1), f)
-/* floor(v / 256 + 1/2) clamped to [0, 255] with selects (v >= 0 up to float rounding). */
-INLINE uint q_u8(float v)
-{
-    float x = v * (1.0f / 256.0f) + 0.5f;
-    x = x < 255.0f ? x : 255.0f;
-    x = x > 0.0f ? x : 0.0f;
-    return (uint)(int)x;
-}
-#define QSTORE(sh) q_u8(QBLEND(sh))
+#define T8CH(c, sh) ((float)(int)((Q[c][k] >> (sh)) & 255u))
+#define T8BLEND(sh)                                                                                   \
+    lerp1(lerp1(lerp1(T8CH(0, sh), T8CH(1, sh), a0), lerp1(T8CH(2, sh), T8CH(3, sh), a0), b0),        \
+          lerp1(lerp1(T8CH(4, sh), T8CH(5, sh), a1), lerp1(T8CH(6, sh), T8CH(7, sh), a1), b1), f)
+/* floor(v + 1/2) by truncation: v, a lerp of values in [0, 255], lies in [0, 255]. */
+#define T8STORE(sh) ((uint)(int)(T8BLEND(sh) + 0.5f))
 
-TRIQ_KERNEL(f32, float, f32, float)
-TRIQ_KERNEL(f32, float, f64, double)
-TRIQ_KERNEL(f64, double, f32, float)
-TRIQ_KERNEL(f64, double, f64, double)
+TRI8_KERNEL(f32, float, f32, float)
+TRI8_KERNEL(f32, float, f64, double)
+TRI8_KERNEL(f64, double, f32, float)
+TRI8_KERNEL(f64, double, f64, double)
 
 #define FOUR(KIND, CN, CT) \
     KIND##_KERNEL(CN, CT, u8, f32) KIND##_KERNEL(CN, CT, u8, u8) \

@@ -23,10 +23,10 @@ level is meant: ``lo + 0 (lo - lo)`` is ``lo`` exactly).  Tolerance
 against the reference and Numba backends: the stage's ``TOLERANCE``
 (absolute) on float32 output for texel values of magnitude up to 1, one
 level on uint8 output.  An RGBA8 texture sampled to uint8 output takes the
-staged ``trilinear_q16_*`` kernel instead (16-bit copies of every level,
-float32 blends, lambda from a polynomial log2 within 1.6e-7: see
-``sample.cl``), within one level of the reference, not bit-identical to the
-Numba twin's fixed-point path.
+staged ``trilinear_rgba8_*`` kernel instead (every level as RGBA8, levels
+>= 1 rounded to the nearest level, float32 lambda from a series log2 and
+float32 blends, the Numba twin's arithmetic: see ``sample.cl``), within one
+level of the reference.
 
 Degenerate input: zero derivatives magnify (level 0); a texture without
 mipmaps or of 1 x 1 texels uses level 0 at every lambda; derivatives so
