@@ -1,4 +1,4 @@
-"""The Numba texture kernels' float32 address path (``_addresses32``: power-of-two
+"""The Numba texture kernels' float32 address path (``_addresses32_levels``: power-of-two
 sides, repeat or clamp) against the float64 path that follows the reference
 (``_general_addresses``): the same texel indices and the same float32 weights,
 bit for bit, on named hard cases (texel edges and centres, s = 1.0, -0.0, values
@@ -25,7 +25,11 @@ def _both(s, t, w, h, ms, mt):
     A = np.zeros((2, n), np.float32)
     Bw = np.zeros((2, n), np.float32)
     I = np.zeros((2, 4, n), np.int32)
-    ok = K._addresses32(s, t, n, w, h, ms, mt, A[0], Bw[0], I[0])
+    ok = True
+    for a in range(0, n, B):  # blocks of at most _BLOCK samples, as in the kernels
+        b = min(n, a + B)
+        ok &= K._level_addresses32(s[a:b], t[a:b], None, b - a, w, h, w, h, ms, mt, A[0, a:b], Bw[0, a:b],
+                                   I[0, :, a:b])
     K._general_addresses(s, t, n, w, h, ms, mt, w - 1, h - 1, A[1], Bw[1], I[1])
     return ok, A, Bw, I
 

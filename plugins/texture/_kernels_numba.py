@@ -310,10 +310,14 @@ def _pair32(i, n1, mode):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I):
-    """Fast path of one block on power-of-two sides w, h, repeat or clamp: the
+def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
+    """Fast path of one block on power-of-two sides, repeat or clamp: the
     weights into A, Bw and the texel indices v w + u of (j0,i0), (j0,i1),
-    (j1,i0), (j1,i1) into I[0..3], in float32 and int32 (8 samples per AVX2
+    (j1,i0), (j1,i1) into I[0..3], sample k in level ``Le[k]`` (int32) of a
+    texture whose levels all have power-of-two sides, level k's sides max(w0
+    >> k, 1), max(h0 >> k, 1) (the mip chain's rule, by shifts, so that the
+    loop vectorises: a table look-up per sample would not; one level: ``Le``
+    all zeros, w0, h0 its sides), in float32 and int32 (8 samples per AVX2
     vector).  Exact: v = s w is exact in float32 (w a power of two), and for
     |v| < 2**22 so are fl = floor(v - 1/2) (v - 1/2 is exact for |v| >= 1/2,
     and below 1/2 its rounding cannot cross an integer) and the weight
@@ -322,42 +326,9 @@ def _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I):
     |v| >= 2**-29; below, both round to 1/2).  So texels and weights are the
     reference's, bit for bit (tests/test_texture_kernels.py).  Returns False
     where a coordinate is beyond +-2**22 texels or not finite (then the block
-    takes :func:`_general_addresses`).  The loop body is written out here and
-    in :func:`_addresses32_levels` rather than shared through a per-sample
-    helper: that helper stopped LLVM vectorising the loop."""
-    wf = np.float32(w)
-    hf = np.float32(h)
-    wi = _I32(w)
-    w1 = _I32(w - 1)
-    h1 = _I32(h - 1)
-    bad = _I32(0)
-    for k in range(n):
-        x = sb[k] * wf
-        y = tb[k] * hf
-        xc = min(max(x, -_L32), _L32)
-        yc = min(max(y, -_L32), _L32)
-        bad = _I32(bad | _I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
-        fx = np.floor(xc - _HALF)
-        fy = np.floor(yc - _HALF)
-        A[k] = xc - (fx + _HALF)
-        Bw[k] = yc - (fy + _HALF)
-        i0, i1 = _pair32(_I32(fx), w1, ms)
-        j0, j1 = _pair32(_I32(fy), h1, mt)
-        r0 = _I32(j0 * wi)
-        r1 = _I32(j1 * wi)
-        I[0, k] = _I32(r0 + i0)
-        I[1, k] = _I32(r0 + i1)
-        I[2, k] = _I32(r1 + i0)
-        I[3, k] = _I32(r1 + i1)
-    return bad == 0
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
-    """:func:`_addresses32` with a level per sample (``Le``, int32) of a texture
-    whose levels all have power-of-two sides: level k's sides are max(w0 >> k,
-    1), max(h0 >> k, 1) (the mip chain's rule), computed by shifts so that the
-    loop vectorises (a table look-up per sample would not)."""
+    takes :func:`_general_addresses`).  The loop body is written out here, not
+    shared through a per-sample helper: that helper stopped LLVM vectorising
+    the loop."""
     bad = _I32(0)
     for k in range(n):
         lv = Le[k]
@@ -383,17 +354,22 @@ def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
     return bad == 0
 
 
+_LEVEL0 = np.zeros(_BLOCK, np.int32)  # a block's samples all in level 0 (a constant of the kernels)
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _level_addresses32(sb, tb, Le, n, w, h, w0, h0, ms, mt, A, Bw, I):
     """One level's addresses for a block on power-of-two sides: the whole block
-    in one level (``Le`` None: sides w, h) or a level per sample; one loop per
-    wrap pair repeat/repeat and clamp/clamp, so no mode test runs per sample."""
-    if Le is None:
-        if ms == 0 and mt == 0:
-            return _addresses32(sb, tb, n, w, h, 0, 0, A, Bw, I)
-        if ms == 1 and mt == 1:
-            return _addresses32(sb, tb, n, w, h, 1, 1, A, Bw, I)
-        return _addresses32(sb, tb, n, w, h, ms, mt, A, Bw, I)
+    in one level (``Le`` None: sides w, h) or a level per sample (sides from
+    w0, h0); one loop per wrap pair repeat/repeat and clamp/clamp, so no mode
+    test runs per sample."""
+    if Le is None:  # (n <= _BLOCK)
+        return _mode_addresses32(sb, tb, _LEVEL0, n, w, h, ms, mt, A, Bw, I)
+    return _mode_addresses32(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mode_addresses32(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
     if ms == 0 and mt == 0:
         return _addresses32_levels(sb, tb, Le, n, w0, h0, 0, 0, A, Bw, I)
     if ms == 1 and mt == 1:
