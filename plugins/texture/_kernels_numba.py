@@ -31,8 +31,8 @@ float64 operations (``hypot``, ``log2``, ``ceil``) and agree with it;
 trilinear, continuous in lambda, takes a per-sample lambda as ``0.5
 log2(rho^2)`` (no hypot).  Weights and blends are float32 (lerp form,
 which reproduces a constant texture exactly); RGBA8 texels are blended in
-texel units 0..255 (the channels read as bytes of the gathered words, so
-the blend loop stays 32-bit wide) and scaled by 1/255 at the end.
+texel units 0..255 (the channels extracted in int32 arithmetic, so the
+blend loop stays 32-bit wide) and scaled by 1/255 at the end.
 Agreement with the float64 reference: within 1e-5 for texel values in
 [-1, 1] (relative beyond), 1 level on uint8 output; point sampling is
 bit-identical.
@@ -447,9 +447,9 @@ def _block_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I):
 def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i, lo, hi):
     """Bilinear RGBA8 samples lo..hi-1, in blocks: (1) coordinates, weights and
     texel addresses (:func:`_block_addresses`, vectorised), (2) the 4 texel
-    words (gathers), (3) the float32 blend in texel units, reading the
-    channels as bytes of the gathered words (so the loop stays 32-bit wide
-    and vectorises), and the store.  Blocks are indexed through slices (no
+    words (gathers), (3) the float32 blend in texel units (channels
+    extracted in int32, so the loop stays 32-bit wide and vectorises), and
+    the store.  Blocks are indexed through slices (no
     negative-index wraparound, so the loads are contiguous).  Returns the
     number of non-finite coordinates met (they are sampled as 0)."""
     B = _BLOCK
@@ -457,7 +457,6 @@ def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, o
     Bw = np.empty(B, np.float32)
     I = np.empty((4, B), np.int32)
     Q = np.empty((4, B), np.int32)
-    Qb = Q.view(np.uint8)  # texel m of sample k: bytes Qb[m, 4 k + c], c the channel (little-endian RGBA)
     nonfinite = 0
     for start in range(lo, hi, B):
         n = min(B, hi - start)
@@ -471,11 +470,9 @@ def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, o
             for k in range(n):
                 a = A[k]
                 b = Bw[k]
-                q = 4 * k
                 o = _I32(0)
                 for c in range(4):
-                    v = _lerp2(np.float32(Qb[0, q + c]), np.float32(Qb[1, q + c]), np.float32(Qb[2, q + c]),
-                               np.float32(Qb[3, q + c]), a, b)
+                    v = _lerp_words(Q, k, c, a, b)
                     o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
                 ob[k] = o
         else:
@@ -483,10 +480,8 @@ def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, o
             for k in range(n):
                 a = A[k]
                 b = Bw[k]
-                q = 4 * k
                 for c in range(4):
-                    ofb[k, c] = scale * _lerp2(np.float32(Qb[0, q + c]), np.float32(Qb[1, q + c]),
-                                               np.float32(Qb[2, q + c]), np.float32(Qb[3, q + c]), a, b)
+                    ofb[k, c] = scale * _lerp_words(Q, k, c, a, b)
     return nonfinite
 
 
@@ -791,13 +786,20 @@ def _log2_block32(R, out, n):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _lerp_bytes(Qb, k, c, a, b):
-    """Bilinear blend (float32, texel units) of channel c of the four RGBA8 words
-    of sample k, ``Qb`` the byte view of a (4, B) int32 block of words (reading
-    bytes keeps the loop 32-bit wide, so it vectorises; take the view once,
-    outside the loop)."""
-    q = 4 * k + c
-    return _lerp2(np.float32(Qb[0, q]), np.float32(Qb[1, q]), np.float32(Qb[2, q]), np.float32(Qb[3, q]), a, b)
+def _byte(p, c):
+    """Channel c (0..3, little-endian RGBA) of the int32 texel word p as float32,
+    every step int32 (cast back: Numba widens int32 arithmetic to int64, and a
+    uint8 view of the words made LLVM pack and unpack bytes; both measured
+    slower)."""
+    sh = _I32(8 * c)
+    return np.float32(_I32(_I32(p >> sh) & _I32(255)))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lerp_words(Q, k, c, a, b):
+    """Bilinear blend (float32, texel units, lerp form) of channel c of the four
+    RGBA8 words Q[0..3, k] of a (4, B) int32 block."""
+    return _lerp2(_byte(Q[0, k], c), _byte(Q[1, k], c), _byte(Q[2, k], c), _byte(Q[3, k], c), a, b)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -930,8 +932,6 @@ def _trilinear8_chunk(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i, 
                     Qe[2, k] = words[np.uint32(o + Ie[2, k])]
                     Qe[3, k] = words[np.uint32(o + Ie[3, k])]
         ob = out_i[start:start + n]
-        Q0b = Q0.view(np.uint8)
-        Q1b = Q1.view(np.uint8)
         for k in range(n):  # (3) two bilinear blends and their lerp, rounded once
             a0 = A0[k]
             b0 = B0[k]
@@ -940,8 +940,8 @@ def _trilinear8_chunk(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i, 
             f = F[k]
             o = _I32(0)
             for c in range(4):
-                v0 = _lerp_bytes(Q0b, k, c, a0, b0)
-                v = v0 + f * (_lerp_bytes(Q1b, k, c, a1, b1) - v0)
+                v0 = _lerp_words(Q0, k, c, a0, b0)
+                v = v0 + f * (_lerp_words(Q1, k, c, a1, b1) - v0)
                 o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
             ob[k] = o
     return nonfinite
