@@ -338,7 +338,7 @@ def _addresses32_levels(sb, tb, Le, n, w0, h0, ms, mt, A, Bw, I):
         y = tb[k] * np.float32(hi)
         xc = min(max(x, -_L32), _L32)
         yc = min(max(y, -_L32), _L32)
-        bad = _I32(bad | _I32(xc != x) | _I32(yc != y) | _I32(x - x != _F0) | _I32(y - y != _F0))
+        bad = _I32(bad | _I32(xc != x) | _I32(yc != y))  # also true for NaN, whatever min/max made of it
         fx = np.floor(xc - _HALF)
         fy = np.floor(yc - _HALF)
         A[k] = xc - (fx + _HALF)
