@@ -17,7 +17,7 @@ batches:
   past the span (triangles are convex).  Fragments come in triangle order,
   within a triangle by row then column, exactly as the reference emits them.
 * **resolve** (the fused path): triangles are binned into screen tiles,
-  by default full-width bands of ``2**BAND_SHIFT = 16`` rows (two passes:
+  by default full-width bands of ``2**BAND_SHIFT = 32`` rows (two passes:
   count per tile, prefix sum, fill in triangle order; the batch is cut into
   one chunk per thread, counted and filled in parallel), then the tiles run
   in parallel (``numba.prange``, tiles handed out one at a time to whichever
@@ -34,7 +34,7 @@ batches:
   the resolve fused with the 8-bit frame buffer's write.  Interpolated
   colours (Gouraud, flat, unlit) are written as each fragment is stored,
   from the barycentrics the depth test computed (no depth buffer, or more
-  than :data:`IMMEDIATE_MIN` triangles, whose data is then read in order);
+  than :data:`IMMEDIATE_MIN` triangles: by default always);
   otherwise, and for Phong shading, each tile is shaded right after it is
   drawn (:func:`_shade_tile`: barycentrics from the snapped vertices,
   interpolation, renormalisation, ``light_point`` of the shade backend;
@@ -49,7 +49,8 @@ Performance notes (measured, see benchmarks/bench_raster.py): the
 Visibility of a 1024 x 1024 buffer is 40 MB (int64 tri, 3 float64 b,
 float64 z), so clearing and writing it is a large part of a frame.  Full-
 width bands keep each band's clear one contiguous run per array (memset
-speed, prefetch-friendly) and the band (640 KiB) in L2 while it is drawn;
+speed, prefetch-friendly) and the band (1.2 MiB of triangle ids and depths
+and 96 KiB of image at 32 rows) in the 2 MiB L2 while it is drawn;
 32 x 32 tiles cleared row by row were 3x slower to clear.  Flat 1-D views
 indexed with unsigned integers avoid Numba's negative-index wraparound in
 the inner loop.  Tried and dropped: a branch-free (select) pixel loop
@@ -64,7 +65,24 @@ lit pixels with selects instead of branches, so consecutive pixels'
 square roots and divisions overlap instead of forming one dependency
 chain per pixel: the 1024^2 icosphere's fused kernel 43 -> 32 ms on one
 thread, the same bytes.  The immediate interpolated-colour fragment loop
-has its own copy with the vertex colours in locals (about 5%).
+has its own copy with the vertex colours in locals (about 5%), and its own
+loops without a depth buffer (:func:`_paint_rows`) and with one
+(:func:`_depth_colour_rows`, a 24-bit buffer's loop apart) that leave out
+the depth-range test and the colour clamp where the triangle's vertex
+depths and colours show they cannot act: the culled icosphere's kernel 12.0
+-> 10.4 ms, the unculled one's 25.2 -> 23.2 ms (one thread), the same
+bytes.  Tried and dropped in that round: the span start computed exactly
+from the left edges (a float estimate corrected by the integer edge
+functions: 11.8 ms, slower than scanning), coverage collected per
+triangle into buffers and shaded by a vectorised loop (12.2 ms: the
+triangles' ~20 fragments leave LLVM's vector loop mostly to its scalar
+remainder), unsigned triangle indices (no change), the same depth-range
+shortcut in Phong's id-and-depth loop (0.3 ms of 32), one band for the
+whole frame (1.2-1.35x slower on the icospheres, 0.98x on the terrain).
+Bands of 32 rows instead of 16 (fewer triangles drawn twice, once per band
+they meet): frame time ratios 16-row / 32-row of 1.03 / 1.03 / 1.01 /
+1.02 (culled, unculled, Phong, terrain) on one thread and 1.03 / 1.00 /
+1.00 / 1.03 on two, interleaved frames.
 Serial helpers called inside the parallel loop (:func:`_draw_tile`,
 :func:`_shade_tile` and the inlined helpers) are compiled with
 ``error_model="numpy"``: with Python's error model every float division
@@ -109,15 +127,20 @@ from workbench_plugins.shade._lighting_numba import light_point, one_sun, sun_li
 BIN_PARALLEL_MIN = 1 << 17
 
 #: resolve_image with a depth buffer writes interpolated colours as fragments
-#: are stored (immediate) for batches above this many triangles (their data
-#: is read in order: the 1M-triangle terrain), else per tile after the tile
-#: is drawn (deferred: one colour per pixel whatever the overdraw; the
-#: triangles' data stays in cache).  Without a depth buffer: immediate.
-IMMEDIATE_MIN = 1 << 18
+#: are stored (immediate) for batches above this many triangles, else per
+#: tile after the tile is drawn (deferred: one colour per pixel whatever the
+#: overdraw).  Without a depth buffer: immediate.  0: always immediate since
+#: the immediate loop leaves out the depth-range test and the clamp where a
+#: triangle allows it (:func:`_depth_colour_rows`): the unculled icosphere
+#: (depth complexity 2) took 35.7-35.9 ms a frame immediate against
+#: 36.9-41 ms deferred on one thread, 22.1 against 23.5-24.5 ms on two.
+#: Scenes of much higher depth complexity may prefer a larger value.
+IMMEDIATE_MIN = 0
 
 #: Rows per band of the fused resolve (2**BAND_SHIFT): a band of a 1024-wide
-#: buffer is 640 KiB of Visibility, so it stays in L2 while it is drawn.
-BAND_SHIFT = 4
+#: buffer is 1.2 MiB of triangle ids and depths, so it stays in the 2 MiB L2
+#: while it is drawn (16 rows measured 1-3% slower: more triangles meet two bands).
+BAND_SHIFT = 5
 
 
 @numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -292,6 +315,9 @@ def _bin(box, ntx, nty, sx, sy, nchunks):
             if box[t, 0] >= box[t, 1]:
                 continue
             tx0, tx1, ty0, ty1 = _tile_span(box, t, sx, sy)
+            if tx0 == tx1 and ty0 == ty1:  # one tile (most triangles): no loop to mispredict
+                count[c, ty0 * ntx + tx0] += 1
+                continue
             for ty in range(ty0, ty1 + 1):
                 for tx in range(tx0, tx1 + 1):
                     count[c, ty * ntx + tx] += 1
@@ -309,12 +335,170 @@ def _bin(box, ntx, nty, sx, sy, nchunks):
             if box[t, 0] >= box[t, 1]:
                 continue
             tx0, tx1, ty0, ty1 = _tile_span(box, t, sx, sy)
+            if tx0 == tx1 and ty0 == ty1:
+                k = ty0 * ntx + tx0
+                items[count[c, k]] = t
+                count[c, k] += 1
+                continue
             for ty in range(ty0, ty1 + 1):
                 for tx in range(tx0, tx1 + 1):
                     k = ty * ntx + tx
                     items[count[c, k]] = t
                     count[c, k] += 1
     return start, items
+
+
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _u8_unit(v):
+    """:func:`to_u8` of a v known to lie in [0, 1 + a few ulps]: rint(v * 255)
+    is at most 255 there, so the clamp changes nothing and is left out."""
+    return np.uint8(np.rint(v * 255.0))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2, c0, c1, c2, r,
+                z0, z1, z2, iw0, iw1, iw2, perspective, a00, a01, a02, a10, a11, a12, a20, a21, a22, ft, fz, out):
+    """The immediate interpolated-colour loop of :func:`_draw_tile` without a
+    depth buffer (the painter's last write: the culled convex icosphere):
+    triangle t's rows j0..j1-1, columns i0..i1-1 (edge functions f_k at
+    (i0, j0), biases c_k, r = 1 / |2A|, vertex depths z_k, 1/w_k iw_k,
+    colours a_kc).  When every vertex depth lies strictly inside (0, 1)
+    the depth-range test cannot fail (z is a convex combination, up to
+    rounding) and when every colour lies in [0, 1] so does the interpolated
+    one, up to a few ulps (weights >= 0 summing to 1 up to rounding), for
+    which rint(v * 255) <= 255: the loop then runs without both tests, the
+    same bytes.  The 1024^2 culled icosphere's fused kernel: 12.0 -> 10.4 ms
+    on one thread."""
+    s0, s1, s2 = dy0 * 256, dy1 * 256, dy2 * 256
+    u0, u1, u2 = dx0 * 256, dx1 * 256, dx2 * 256
+    zsafe = min(z0, z1, z2) > 1e-9 and max(z0, z1, z2) < 1.0 - 1e-9
+    unit = min(a00, a01, a02, a10, a11, a12, a20, a21, a22) >= 0.0 and \
+        max(a00, a01, a02, a10, a11, a12, a20, a21, a22) <= 1.0
+    if zsafe and unit and perspective:
+        for j in range(j0, j1):
+            e0, e1, e2 = f0, f1, f2
+            seen = False
+            qb = j * width
+            for i in range(i0, i1):
+                if (e0 | e1 | e2) >= 0:
+                    seen = True
+                    w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
+                    q = np.uint64(qb + i)
+                    ft[q] = t
+                    fz[q] = zz
+                    l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, True)
+                    out[3 * q] = _u8_unit(l0 * a00 + l1 * a10 + l2 * a20)
+                    out[3 * q + 1] = _u8_unit(l0 * a01 + l1 * a11 + l2 * a21)
+                    out[3 * q + 2] = _u8_unit(l0 * a02 + l1 * a12 + l2 * a22)
+                elif seen:
+                    break  # past the span: the triangle is convex
+                e0 -= s0
+                e1 -= s1
+                e2 -= s2
+            f0 += u0
+            f1 += u1
+            f2 += u2
+        return
+    for j in range(j0, j1):
+        e0, e1, e2 = f0, f1, f2
+        seen = False
+        for i in range(i0, i1):
+            if (e0 | e1 | e2) >= 0:
+                seen = True
+                w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
+                if zz >= 0.0 and zz <= 1.0:
+                    q = np.uint64(j * width + i)
+                    ft[q] = t
+                    fz[q] = zz
+                    l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
+                    out[3 * q] = to_u8(l0 * a00 + l1 * a10 + l2 * a20)
+                    out[3 * q + 1] = to_u8(l0 * a01 + l1 * a11 + l2 * a21)
+                    out[3 * q + 2] = to_u8(l0 * a02 + l1 * a12 + l2 * a22)
+            elif seen:
+                break
+            e0 -= s0
+            e1 -= s1
+            e2 -= s2
+        f0 += u0
+        f1 += u1
+        f2 += u2
+
+
+#: Boxes of at least this many pixels take :func:`_depth_colour_rows` (its
+#: per-triangle tests cost more than they save on the terrain's 1-pixel triangles).
+DEPTH_ROWS_MIN = 6
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2, c0, c1, c2, r,
+                       z0, z1, z2, iw0, iw1, iw2, perspective, a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                       ft, fz, out):
+    """:func:`_paint_rows` with the depth test (code 0..3, ``less``): the
+    same two per-triangle facts leave out the depth-range test and the
+    colour clamp, the same bytes."""
+    s0, s1, s2 = dy0 * 256, dy1 * 256, dy2 * 256
+    u0, u1, u2 = dx0 * 256, dx1 * 256, dx2 * 256
+    zsafe = min(z0, z1, z2) > 1e-9 and max(z0, z1, z2) < 1.0 - 1e-9
+    unit = min(a00, a01, a02, a10, a11, a12, a20, a21, a22) >= 0.0 and \
+        max(a00, a01, a02, a10, a11, a12, a20, a21, a22) <= 1.0
+    if zsafe and unit and code == 1 and perspective:  # the 24-bit depth buffer, its own loop
+        for j in range(j0, j1):
+            e0, e1, e2 = f0, f1, f2
+            seen = False
+            qb = j * width
+            for i in range(i0, i1):
+                if (e0 | e1 | e2) >= 0:
+                    seen = True
+                    w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
+                    q = np.uint64(qb + i)
+                    zs = np.rint(zz * 16777215.0)  # _quantize(zz, 1)
+                    if zs < fz[q]:
+                        ft[q] = t
+                        fz[q] = zs
+                        l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, True)
+                        out[3 * q] = _u8_unit(l0 * a00 + l1 * a10 + l2 * a20)
+                        out[3 * q + 1] = _u8_unit(l0 * a01 + l1 * a11 + l2 * a21)
+                        out[3 * q + 2] = _u8_unit(l0 * a02 + l1 * a12 + l2 * a22)
+                elif seen:
+                    break
+                e0 -= s0
+                e1 -= s1
+                e2 -= s2
+            f0 += u0
+            f1 += u1
+            f2 += u2
+        return
+    fast = zsafe and unit
+    for j in range(j0, j1):
+        e0, e1, e2 = f0, f1, f2
+        seen = False
+        qb = j * width
+        for i in range(i0, i1):
+            if (e0 | e1 | e2) >= 0:
+                seen = True
+                w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
+                if fast or (zz >= 0.0 and zz <= 1.0):
+                    q = np.uint64(qb + i)
+                    zs = _quantize(zz, code)
+                    if zs < fz[q]:
+                        ft[q] = t
+                        fz[q] = zs
+                        l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
+                        v0 = l0 * a00 + l1 * a10 + l2 * a20
+                        v1 = l0 * a01 + l1 * a11 + l2 * a21
+                        v2 = l0 * a02 + l1 * a12 + l2 * a22
+                        if fast:
+                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = _u8_unit(v0), _u8_unit(v1), _u8_unit(v2)
+                        else:
+                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = to_u8(v0), to_u8(v1), to_u8(v2)
+            elif seen:
+                break
+            e0 -= s0
+            e1 -= s1
+            e2 -= s2
+        f0 += u0
+        f1 += u1
+        f2 += u2
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -364,6 +548,16 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
             a10, a11, a12 = attrs[t, 1, a], attrs[t, 1, a + 1], attrs[t, 1, a + 2]
             a20, a21, a22 = attrs[t, 2, a], attrs[t, 2, a + 1], attrs[t, 2, a + 2]
             painter = code < 0
+            if painter:  # no depth buffer: every fragment in the depth range is written
+                _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2, c0, c1, c2, r,
+                            z0, z1, z2, iw0, iw1, iw2, perspective, a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                            ft, fz, out)
+                continue
+            if (j1 - j0) * (i1 - i0) >= DEPTH_ROWS_MIN:
+                _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2,
+                                   c0, c1, c2, r, z0, z1, z2, iw0, iw1, iw2, perspective, a00, a01, a02, a10,
+                                   a11, a12, a20, a21, a22, ft, fz, out)
+                continue
             for j in range(j0, j1):
                 e0, e1, e2 = f0, f1, f2
                 seen = False
@@ -670,7 +864,11 @@ class Numba:
             sx = max(5, (width - 1).bit_length())
         ntx, nty = -(-width >> sx), -(-height >> sy)
         nthreads = numba.get_num_threads()
-        start, items = _bin(box, ntx, nty, sx, sy, nthreads if tris.n >= BIN_PARALLEL_MIN else 1)
+        from workbench.render3d._kernels import threads_for
+
+        # one chunk on one thread: no parallel region whose second thread the OS may be slow to run
+        with threads_for(tris.n, BIN_PARALLEL_MIN):
+            start, items = _bin(box, ntx, nty, sx, sy, nthreads if tris.n >= BIN_PARALLEL_MIN else 1)
         return S, box, start, items, ntx, nty, sx, sy, nthreads
 
     def resolve(self, tris: WindowTriangles, scissor: Scissor, width: int, height: int,

@@ -284,6 +284,42 @@ def sun_lighting_kernel(points, normals, material, m_ambient, m_diffuse, m_specu
             out[r0 + p, 0], out[r0 + p, 1], out[r0 + p, 2] = c[0, p], c[1, p], c[2, p]
 
 
+@numba.njit(cache=True, nogil=True, parallel=True)
+def sun_diffuse_kernel(points, normals, material, m_ambient, m_diffuse, m_specular, m_emissive, sun, out):
+    """:func:`sun_lighting_kernel` (the same bits) when no material has a
+    specular part under the light (every ``m_specular * sun[9:12]`` is 0:
+    Lambert, as the Gouraud benchmark scenes): the specular term is
+    ``ks * 0.0`` whatever r.v is, so the view vector, r.v and its power are
+    not computed (one square root and three divisions a row instead of two
+    and six, no power passes).  Checks the rows as it goes: returns how
+    many :func:`first_bad_row` would refuse (then ``out`` is invalid), so
+    valid input takes one pass instead of two."""
+    lx, ly, lz = sun[0], sun[1], sun[2]
+    bad = 0
+    for p in numba.prange(points.shape[0]):
+        nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
+        nn = math.sqrt((nx * nx + ny * ny) + nz * nz)
+        if not (math.isfinite(points[p, 0]) and math.isfinite(points[p, 1]) and math.isfinite(points[p, 2])
+                and nn > 0.0 and math.isfinite(nn)):
+            bad += 1
+        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        ln = (lx * nx + ly * ny) + lz * nz
+        m = material[p]
+        c0 = m_emissive[m, 0] + m_ambient[m, 0] * sun[3]
+        c1 = m_emissive[m, 1] + m_ambient[m, 1] * sun[4]
+        c2 = m_emissive[m, 2] + m_ambient[m, 2] * sun[5]
+        ks0, ks1, ks2 = m_specular[m, 0] * sun[9], m_specular[m, 1] * sun[10], m_specular[m, 2] * sun[11]
+        spec = 0.0
+        d0 = c0 + 1.0 * (m_diffuse[m, 0] * sun[6] * ln + ks0 * spec)
+        d1 = c1 + 1.0 * (m_diffuse[m, 1] * sun[7] * ln + ks1 * spec)
+        d2 = c2 + 1.0 * (m_diffuse[m, 2] * sun[8] * ln + ks2 * spec)
+        lit_side = ln > 0.0
+        out[p, 0] = d0 if lit_side else c0
+        out[p, 1] = d1 if lit_side else c1
+        out[p, 2] = d2 if lit_side else c2
+    return bad
+
+
 def one_sun(light: tuple) -> tuple[int, np.ndarray]:
     """(power_n, sun) of :func:`sun_lighting` for the :func:`lighting_arrays`
     tuple ``light``: the shininess n and (-direction, ambient, diffuse,
@@ -348,16 +384,22 @@ def numba_lighting(points, normals, material, materials: Materials, lights: Ligh
     out = np.empty((points.shape[0], 3), dtype=np.float64)
     if points.shape[0] == 0:
         return out
-    bad, what = first_bad_row(points, normals)
-    if bad >= 0:
-        raise point_error(points, normals, int(bad), int(what))
+    arrays = lighting_arrays(materials, lights, reflection, bands, threshold)
+    power_n, sun = one_sun(arrays)
+    diffuse_only = power_n >= 0 and not np.any(arrays[2] * sun[9:12])  # one distant light, no specular part
+    if not diffuse_only:  # (the diffuse kernel checks the rows itself)
+        bad, what = first_bad_row(points, normals)
+        if bad >= 0:
+            raise point_error(points, normals, int(bad), int(what))
     threads = numba.get_num_threads()
     if points.shape[0] < PARALLEL_MIN and threads > 1:
         numba.set_num_threads(1)  # this thread's setting only; restored below
     try:
-        arrays = lighting_arrays(materials, lights, reflection, bands, threshold)
-        power_n, sun = one_sun(arrays)
-        if power_n >= 0:  # one distant light: the branch-free passes, the same bits
+        if diffuse_only:
+            if sun_diffuse_kernel(points, normals, material, *arrays[:4], sun, out):
+                bad, what = first_bad_row(points, normals)
+                raise point_error(points, normals, int(bad), int(what))
+        elif power_n >= 0:  # one distant light: the branch-free passes, the same bits
             sun_lighting_kernel(points, normals, material, *arrays[:4], power_n, sun, out)
         else:
             lighting_kernel(points, normals, material, *arrays, out)
@@ -388,6 +430,19 @@ class NumbaLighting:
 
     def light(self, points, normals, material, materials: Materials, lights: Lights,
               reflection: str = "phong") -> np.ndarray:
+        return numba_lighting(points, normals, material, materials, lights, reflection, self.bands,
+                              self.threshold)
+
+    def light_rows(self, points, normals, material, materials: Materials, lights: Lights,
+                   reflection: str = "phong") -> np.ndarray:
+        """:meth:`light` for a caller that bypasses the stage boundary (the
+        renderer's per-vertex lighting, whose material indices it made
+        itself): the boundary's NumPy passes over the rows (isfinite, the
+        normals' lengths) would repeat the kernel's own check
+        (:func:`first_bad_row`: a non-finite point or a zero-length normal is
+        the same ``InputError``), about 5 ms for the terrain's 500k vertices.
+        The caller guarantees (N, 3) points and normals, (N,) valid material
+        indices and a known ``reflection``."""
         return numba_lighting(points, normals, material, materials, lights, reflection, self.bands,
                               self.threshold)
 

@@ -45,13 +45,28 @@ def _normals(nrm, nm, out):
 
 
 class Numba:
+    """``vertex/matrix@numba``.  Outputs come from a per-instance
+    ``workbench.render3d._kernels.BufferPool`` (an array still referenced
+    by an earlier result is never reused): a renderer drawing frame after
+    frame writes into memory it touched before (the terrain's 500k vertices:
+    40 MB a frame of fresh pages otherwise)."""
+
+    def __init__(self):
+        from workbench.render3d._kernels import BufferPool
+
+        self._pool = BufferPool()
+
     def transform(self, positions, model_view, projection, normals=None):
         from workbench.render3d._kernels import threads_for  # small batches on one thread
 
         v = positions.shape[0]
-        clip = np.empty((v, 4))
-        eye = np.empty((v, 3))
-        nrm = None if normals is None else np.empty((v, 3))
+        pool = self.__dict__.get("_pool")
+        if pool is None or v < 4096:
+            clip, eye = np.empty((v, 4)), np.empty((v, 3))
+            nrm = None if normals is None else np.empty((v, 3))
+        else:
+            clip, eye = pool.empty("clip", (v, 4)), pool.empty("eye", (v, 3))
+            nrm = None if normals is None else pool.empty("normals", (v, 3))
         bad = 0
         with threads_for(v):
             if v:

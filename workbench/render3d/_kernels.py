@@ -57,6 +57,18 @@ def threads_for(n: int, minimum: int = PARALLEL_MIN):
             numba.set_num_threads(threads)
 
 
+@numba.njit(cache=True, nogil=True)
+def all_finite(bits):
+    """Whether every float64 whose bits are the int64 array ``bits`` is
+    finite: none has an all-ones exponent (inf, NaN).  An integer min
+    reduction, which LLVM vectorises (a float one it may not reorder)."""
+    e = np.int64(0x7FF0000000000000)
+    acc = e
+    for k in range(bits.shape[0]):
+        acc = min(acc, (bits[k] & e) ^ e)  # 0 exactly for an all-ones exponent
+    return acc != 0
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def to_image(colour, out):
     """out[j, i, c] = rint(clamp(colour, 0, 1) * 255) as uint8."""
@@ -286,8 +298,8 @@ def classify(clip, tris, kept, snap, rcode, ccode, same_planes, cull, cls):
     n_all = kept.shape[0] if kept.shape[0] else tris.shape[0]
     use_kept = kept.shape[0] > 0
     for n in numba.prange(n_all):
-        t = kept[n] if use_kept else np.int64(n)
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        t = np.uint64(kept[n]) if use_kept else np.uint64(n)  # unsigned: no wraparound per access
+        a, b, c = np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
         if rcode[a] & rcode[b] & rcode[c]:
             cls[n] = 3
             continue
@@ -303,35 +315,50 @@ def classify(clip, tris, kept, snap, rcode, ccode, same_planes, cull, cls):
                 continue
         cls[n] = 1
         for p, q in ((a, b), (b, c), (c, a)):
-            if clip[p, 0] == clip[q, 0] and clip[p, 1] == clip[q, 1] and clip[p, 2] == clip[q, 2] \
-                    and clip[p, 3] == clip[q, 3]:
+            # equal clip positions snap alike: the clip coordinates are read only for equal snaps
+            # (never when culling, which removed the zero-area triangle already)
+            if snap[p, 0] == snap[q, 0] and snap[p, 1] == snap[q, 1] and clip[p, 0] == clip[q, 0] \
+                    and clip[p, 1] == clip[q, 1] and clip[p, 2] == clip[q, 2] and clip[p, 3] == clip[q, 3]:
                 cls[n] = 2
 
 
 @numba.njit(cache=True, nogil=True)
-def merge_positions(cls, cls_source, clipped_source, dst, clipped_dst):
-    """Where each direct triangle (cls 1, scene source cls_source[n],
-    increasing) and each clipped-and-windowed piece (source
-    clipped_source[k], non-decreasing) goes in the merged batch: in source
-    order, the pieces of one source in their order (the order the clipper
-    would have given).  Returns the merged length."""
-    pos = 0
-    k = 0
+def merge_positions(cls, ids, src0, clipped_source, dst, clipped_dst, pos, k, flush, counts):
+    """Where each direct triangle of one chunk (cls 1, scene source
+    ``src0 + ids[n]``, or ``src0 + n`` when ``ids`` is empty, increasing) and
+    each clipped-and-windowed piece (source clipped_source[k], non-decreasing)
+    goes in the merged batch: in source order, the pieces of one source in
+    their order (the order the clipper would have given).  Chunks are merged
+    one after another in source order, carrying ``pos`` (the next row) and
+    ``k`` (the next piece); ``flush`` places the pieces left after the last
+    chunk.  ``counts[c] += `` the number of triangles of class c (0..3).
+    Returns (pos, k)."""
     m2 = clipped_source.shape[0]
+    use_ids = ids.shape[0] > 0
+    n0 = n1 = n3 = 0  # (counters in registers: counts[c] += 1 would chain through memory)
     for n in range(cls.shape[0]):
-        s = cls_source[n]
+        s = src0 + (ids[n] if use_ids else np.int64(n))
         while k < m2 and clipped_source[k] < s:
             clipped_dst[k] = pos
             pos += 1
             k += 1
-        if cls[n] == 1:
+        c = cls[n]
+        n0 += c == 0
+        n3 += c == 3
+        if c == 1:
             dst[n] = pos
             pos += 1
-    while k < m2:
-        clipped_dst[k] = pos
-        pos += 1
-        k += 1
-    return pos
+            n1 += 1
+    counts[0] += n0
+    counts[1] += n1
+    counts[2] += cls.shape[0] - n0 - n1 - n3
+    counts[3] += n3
+    if flush:
+        while k < m2:
+            clipped_dst[k] = pos
+            pos += 1
+            k += 1
+    return pos, k
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -365,26 +392,34 @@ def fill_direct(win, snap, attrs, tris, kept, cls, dst, src0, xy, z, inv_w, sour
     per-vertex window coordinates of :func:`vertex_window` (the values the
     clipper's copy and :func:`window_orientation` would have given) and
     attributes, at rows dst, with source src0 + t; and their rasterizer
-    setup (:func:`raster_setup`) from the per-vertex snapped coordinates."""
+    setup (:func:`raster_setup`) from the per-vertex snapped coordinates.
+    Indices are unsigned (no negative-index wraparound per access) and three
+    attributes (a colour) are copied without an inner loop: the unculled
+    icosphere's 82k triangles 2.0 -> 1.5 ms, the terrain's 24 -> 22 ms."""
     k = attrs.shape[1]
     use_kept = kept.shape[0] > 0
     for n in numba.prange(cls.shape[0]):
         if cls[n] != 1:
             continue
-        t = kept[n] if use_kept else np.int64(n)
-        o = dst[n]
-        source[o] = src0 + t
+        t = np.uint64(kept[n]) if use_kept else np.uint64(n)
+        o = np.uint64(dst[n])
+        source[o] = src0 + np.int64(t)
+        va, vb, vc = np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
         for c in range(3):
-            v = tris[t, c]
+            v = va if c == 0 else (vb if c == 1 else vc)
             xy[o, c, 0] = win[v, 0]
             xy[o, c, 1] = win[v, 1]
             z[o, c] = win[v, 2]
             inv_w[o, c] = win[v, 3]
-            for a in range(k):
-                attrs_o[o, c, a] = attrs[v, a]
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        raster_setup(snap[a, 0], snap[a, 1], snap[b, 0], snap[b, 1], snap[c, 0], snap[c, 1],
-                     sx0, sy0, sx1, sy1, S, box, rs, o)
+            if k == 3:
+                attrs_o[o, c, 0] = attrs[v, 0]
+                attrs_o[o, c, 1] = attrs[v, 1]
+                attrs_o[o, c, 2] = attrs[v, 2]
+            else:
+                for a in range(k):
+                    attrs_o[o, c, a] = attrs[v, a]
+        raster_setup(snap[va, 0], snap[va, 1], snap[vb, 0], snap[vb, 1], snap[vc, 0], snap[vc, 1],
+                     sx0, sy0, sx1, sy1, S, box, rs, np.int64(o))
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -419,10 +454,17 @@ class BufferPool:
     only when nothing else references it (its reference count), so an array
     still held by an earlier :class:`~workbench.render3d.pipeline.Frame`, or
     by any view of it, is never overwritten: a fresh one is made instead.
-    Contents are undefined, as ``np.empty``'s."""
+    Up to :attr:`depth` arrays are kept per name, so a caller that keeps the
+    previous frame while drawing the next (a benchmark loop, an animation
+    writer) still draws into touched memory: the 1M-triangle terrain's
+    frame took 157-192 ms instead of 144-148 ms when each frame's buffers
+    were fresh.  Contents are undefined, as ``np.empty``'s."""
+
+    #: Arrays kept per name (the frame being drawn and the one still held).
+    depth = 2
 
     def __init__(self):
-        self._bufs: dict[str, np.ndarray] = {}
+        self._bufs: dict[str, list] = {}
 
     def empty(self, name: str, shape, dtype=np.float64) -> np.ndarray:
         """An uninitialised C-contiguous array of ``shape`` and ``dtype``."""
@@ -431,9 +473,19 @@ class BufferPool:
         n = 1
         for d in shape:
             n *= d
-        buf = self._bufs.get(name)
-        # references to buf here: the dict's, this local's and getrefcount's argument
-        if buf is None or buf.dtype != dtype or buf.size < n or sys.getrefcount(buf) > 3:
-            buf = np.empty(n, dtype)
-            self._bufs[name] = buf
+        ring = self._bufs.setdefault(name, [])
+        for k in range(len(ring)):  # (no enumerate: its result tuple would hold a reference)
+            buf = ring[k]
+            # references to buf here: the list's, this local's and getrefcount's argument
+            if buf.dtype == dtype and buf.size >= n and sys.getrefcount(buf) <= 3:
+                return buf[:n].reshape(shape)
+        buf = np.empty(n, dtype)
+        for k in range(len(ring)):  # replace a free array too small or of another type
+            if sys.getrefcount(ring[k]) <= 2:
+                ring[k] = buf
+                break
+        else:
+            if len(ring) >= self.depth:
+                ring.pop(0)
+            ring.append(buf)
         return buf[:n].reshape(shape)

@@ -219,6 +219,9 @@ def vertex_lighting(shade_impl, out, material: int, materials: Materials, lights
     mats, idx = materials, np.full(nv, material, np.int64)
     if vcol is not None:
         mats, idx = colour_materials(materials, idx, vcol), np.arange(nv)
+    rows = getattr(shade_impl, "light_rows", None)  # a variant that checks the rows itself
+    if rows is not None and reflection in shade_stage.REFLECTIONS and out.normals is not None and nv:
+        return rows(out.eye, out.normals, idx, mats, lights, reflection)
     return shade_stage.light(shade_impl, out.eye, out.normals, idx, mats, lights, reflection)
 
 
@@ -280,6 +283,19 @@ class Renderer:
                                        world))
         return items
 
+    def _constant(self, n: int, value, dtype) -> np.ndarray:
+        """np.full(n, value, dtype), kept from frame to frame (the per-source
+        arrays of an unchanged scene: 18 MB a frame for the 1M-triangle
+        terrain).  Shared: the pipeline only reads them."""
+        cache = self.__dict__.setdefault("_constants", {})
+        key = (int(n), np.dtype(dtype).str, value.item() if isinstance(value, np.generic) else value)
+        a = cache.get(key)
+        if a is None:
+            if len(cache) > 64:
+                cache.clear()
+            a = cache[key] = np.full(n, value, dtype)
+        return a
+
     def _normals_of(self, obj: Object) -> np.ndarray:
         key = id(obj.mesh)
         if key not in self._normals:
@@ -331,6 +347,10 @@ class Renderer:
         bypass = getattr(impl["tri_clip"], "bypass_planes", None)
         direct = [] if bypass is not None else None
         _BYPASS[:] = [] if bypass is None else [bypass(GuardBand.for_viewport(*p.viewport[2:]))]
+        from ._kernels import BufferPool
+
+        pool = self.__dict__.setdefault("_pool", BufferPool())  # buffers reused from frame to frame
+        _POOL[:] = [pool]
         tv = tl = 0.0
         n_src = 0
         for n_item, it in enumerate(items):
@@ -358,14 +378,21 @@ class Renderer:
                 colour = face_lighting(shade_impl, out.eye, tris, it.material, materials, lights, p.reflection, vcol)
             elif frequency == "unlit" and "colour" not in dict(attributes):
                 colour[:] = _unlit_colours(it.obj)[0] if nv else 0.0
-            attrs = np.zeros((nv, k_attr))
+            vc = lit_vc = None
             if "colour" in dict(attributes):
                 if it.constant is not None:
                     vc = np.broadcast_to(it.constant, (nv, 3))
                 elif frequency == "vertex":
-                    vc = vertex_lighting(shade_impl, out, it.material, materials, lights, p.reflection, vcol)
+                    vc = lit_vc = vertex_lighting(shade_impl, out, it.material, materials, lights, p.reflection,
+                                                  vcol)
                 else:
                     vc = _unlit_colours(it.obj)
+            if k_attr == 3 and isinstance(lit_vc, np.ndarray) and lit_vc.dtype == np.float64 \
+                    and lit_vc.shape == (nv, 3) and lit_vc.flags.c_contiguous:
+                attrs = lit_vc  # the lit colours are the only attribute: this frame's own array, no copy
+            else:
+                attrs = np.zeros((nv, k_attr))
+            if vc is not None and attrs is not lit_vc:
                 attrs[:, _slice(attributes, "colour")] = vc
             if "eye" in dict(attributes):
                 attrs[:, _slice(attributes, "eye")] = out.eye
@@ -374,7 +401,7 @@ class Renderer:
             if "uv" in dict(attributes) and m.uv is not None and it.constant is None:
                 attrs[:, _slice(attributes, "uv")] = m.uv
             tl += clock() - a
-            if not np.all(np.isfinite(out.clip)):
+            if not _all_finite(out.clip):
                 raise InputError("clip coordinates", f"objects: a vertex of {it.obj.name!r} has non-finite clip "
                                  "coordinates (a position or matrix entry too large)")
             kept = _early_cull(out.clip, tris, p) if p.cull != "off" else None
@@ -385,11 +412,11 @@ class Renderer:
             else:
                 chunks.append(_assemble(out.clip, attrs, tris[kept]) + (n_src + kept,))
             n_src += nt
-            src_const.append(np.full(nt, const))
+            src_const.append(self._constant(nt, const, bool))
             src_colour.append(colour)
-            src_material.append(np.full(nt, it.material, np.int64))
-            src_vcol.append(np.full(nt, vcol is not None and frequency == "fragment"))
-            src_item.append(np.full(nt, n_item, np.int64))
+            src_material.append(self._constant(nt, it.material, np.int64))
+            src_vcol.append(self._constant(nt, vcol is not None and frequency == "fragment", bool))
+            src_item.append(self._constant(nt, n_item, np.int64))
         _VERTEX_WINDOW.clear(), _CLASSES.clear()  # the early cull's per-mesh caches
         t["vertex"] = tv
         t["lighting (per vertex / polygon)"] = tl
@@ -414,11 +441,8 @@ class Renderer:
         a = clock()
         wt = to_window(clipped, p.viewport, p.cull)
         n_direct, n_rejected, setup = 0, 0, None
-        _BYPASS.clear()
+        _BYPASS.clear(), _POOL.clear()
         if direct:
-            from ._kernels import BufferPool
-
-            pool = self.__dict__.setdefault("_pool", BufferPool())  # buffers reused from frame to frame
             wt, (n_direct, n_rejected), setup = _merge_direct(direct, wt, p, pool)
         t["divide+viewport+cull"] = clock() - a
         a = clock()
@@ -706,6 +730,13 @@ def _write(i, j, z, c, p: Plan, zbuf, code, colour, overlay) -> None:
     overlay.ravel()[pix[k]] = True
 
 
+def _all_finite(a: np.ndarray) -> bool:
+    """Whether every entry of ``a`` is finite (one pass, no temporary)."""
+    from ._kernels import all_finite
+
+    return bool(all_finite(np.ascontiguousarray(a, dtype=np.float64).reshape(-1).view(np.int64)))
+
+
 def _vertex_window(clip: np.ndarray, p: Plan):
     """Per-vertex window coordinates, snapped (x, y) and the clipper's
     outcodes (:func:`workbench.render3d._kernels.vertex_window`, with the
@@ -717,8 +748,13 @@ def _vertex_window(clip: np.ndarray, p: Plan):
     if _VERTEX_WINDOW and _VERTEX_WINDOW[0] is clip and _VERTEX_WINDOW[1] == p.viewport:
         return _VERTEX_WINDOW[2]
     v = clip.shape[0]
-    win, snap = np.empty((v, 4)), np.empty((v, 2), np.int64)
-    rcode, ccode = np.empty(v, np.uint8), np.empty(v, np.uint8)
+    pool = _POOL[0] if _POOL else None
+    if pool is None:
+        win, snap = np.empty((v, 4)), np.empty((v, 2), np.int64)
+        rcode, ccode = np.empty(v, np.uint8), np.empty(v, np.uint8)
+    else:  # one set per frame (several meshes: the later ones fresh)
+        win, snap = pool.empty("win", (v, 4)), pool.empty("snap", (v, 2), np.int64)
+        rcode, ccode = pool.empty("rcode", v, np.uint8), pool.empty("ccode", v, np.uint8)
     planes = _BYPASS[0] if _BYPASS else _FRUSTUM
     if v:
         x0, y0, vw, vh = (float(q) for q in p.viewport)
@@ -737,6 +773,8 @@ _AXIS, _SIGN = np.array([2, 2, 0, 0, 1, 1], np.int64), np.array([1.0, -1.0, 1.0,
 _FRUSTUM = (_AXIS, _SIGN, np.ones(6), _AXIS, _SIGN, np.ones(6), True)
 #: The current clipper's bypass_planes (set by Renderer.render for the frame), else empty.
 _BYPASS: list = []
+#: The renderer's BufferPool while Renderer.render assembles a frame, else empty.
+_POOL: list = []
 
 
 def _early_cull(clip: np.ndarray, tris: np.ndarray, p: Plan) -> np.ndarray:
@@ -798,14 +836,19 @@ def _merge_direct(direct: list, clipped: WindowTriangles, p: Plan, pool) -> tupl
     boxes, 1 / 2A: the ``setup`` of ``resolve_image``)."""
     from ._kernels import fill_direct, merge_positions, scatter_window, threads_for
 
-    cls = np.concatenate([d[4] for d in direct])
-    src = np.concatenate([d[5] + (d[3] if d[3].size else np.arange(d[4].size)) for d in direct])
-    # past the clipper without it: class 1, and class 0 where it was culled after the early cull
-    n_inside = int(np.count_nonzero(cls == 1)) + sum(int(np.count_nonzero(d[4] == 0)) for d in direct if not d[6])
-    n_rejected = int(np.count_nonzero(cls == 3))  # given to the clipper before, and dropped by it
-    dst = np.empty(cls.size, np.int64)
-    cdst = np.empty(clipped.n, np.int64)
-    m = merge_positions(cls, src, np.ascontiguousarray(clipped.source), dst, cdst)
+    dst = pool.empty("dst", sum(d[4].size for d in direct), np.int64)
+    cdst = pool.empty("cdst", clipped.n, np.int64)
+    csrc = np.ascontiguousarray(clipped.source, dtype=np.int64)
+    m, kc, o = 0, 0, 0
+    n_inside = n_rejected = 0
+    for n, d in enumerate(direct):  # one pass per chunk, in source order
+        counts = np.zeros(4, np.int64)
+        m, kc = merge_positions(d[4], d[3], d[5], csrc, dst[o:o + d[4].size], cdst, m, kc, n == len(direct) - 1,
+                                counts)
+        o += d[4].size
+        # past the clipper without it: class 1, and class 0 where it was culled after the early cull
+        n_inside += int(counts[1]) + (0 if d[6] else int(counts[0]))
+        n_rejected += int(counts[3])  # given to the clipper before, and dropped by it
     k = clipped.attrs.shape[2]
     out = WindowTriangles(pool.empty("xy", (m, 3, 2)), pool.empty("z", (m, 3)), pool.empty("inv_w", (m, 3)),
                           pool.empty("source", m, np.int64), pool.empty("attrs", (m, 3, k)))

@@ -1,0 +1,142 @@
+"""The third round of the renderer's speed work changes nothing (issue 3).
+
+* ``sun_diffuse_kernel`` (one distant light, no specular part: Lambert)
+  gives the bits of ``sun_lighting_kernel`` and of ``light_point``.
+* ``all_finite`` agrees with ``np.isfinite(...).all()``.
+* ``BufferPool`` keeps two arrays per name: a caller holding the previous
+  frame still gets touched memory, never an array it holds.
+* The immediate interpolated-colour loops that leave out the depth-range
+  test and the colour clamp where a triangle allows it (``_paint_rows``,
+  ``_depth_colour_rows``) give the bytes of the unfused chain, with colours
+  inside and beyond [0, 1], with and without a depth buffer, and with depths
+  near the range's ends.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from workbench.render3d._kernels import BufferPool, all_finite
+from workbench.render3d.pipeline import Renderer
+from workbench.scene3d.meshes import icosphere
+from workbench.scene3d.model import Camera, Light, Material, Mesh, Object, Scene, Viewport
+from workbench.stages.shade import Lights, Materials
+from workbench_plugins.shade import _lighting_numba as L
+
+
+def _materials(rng, n, specular=0.0):
+    return Materials.from_list([dict(ambient=tuple(rng.uniform(0, 1, 3)), diffuse=tuple(rng.uniform(0, 1, 3)),
+                                     specular=(specular,) * 3, emissive=tuple(rng.uniform(0, 0.2, 3)),
+                                     shininess=16.0) for _ in range(n)])
+
+
+@given(st.integers(0, 2**31 - 1), st.integers(1, 300))
+def test_sun_diffuse_kernel_gives_the_bits_of_the_sun_kernel(seed, n):
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(n, 3))
+    pts[0] = 0.0  # a point at the eye
+    nrm = rng.normal(size=(n, 3)) * rng.uniform(0.1, 3.0, (n, 1))  # not unit
+    mats = _materials(rng, 3)
+    mat = rng.integers(0, 3, n)
+    lights = Lights.from_list([dict(kind="distant", direction=tuple(rng.normal(size=3)),
+                                    ambient=(0.2, 0.1, 0.3), diffuse=(1.5, 0.7, 1.0), specular=(1.0, 1.0, 1.0))])
+    arrays = L.lighting_arrays(mats, lights, "phong")
+    power_n, sun = L.one_sun(arrays)
+    assert power_n == 16
+    a, b = np.empty((n, 3)), np.empty((n, 3))
+    assert L.sun_diffuse_kernel(pts, nrm, mat, *arrays[:4], sun, a) == 0
+    L.sun_lighting_kernel(pts, nrm, mat, *arrays[:4], power_n, sun, b)
+    assert np.array_equal(a.view(np.int64), b.view(np.int64)), f"seed {seed} n {n}"
+    one = np.array([L.light_point(*pts[p], *nrm[p], mat[p], *arrays) for p in range(n)])
+    assert np.array_equal(a.view(np.int64), one.view(np.int64)), f"seed {seed} n {n}"
+
+
+def test_lambert_takes_the_diffuse_kernel_only_without_a_specular_part(monkeypatch):
+    rng = np.random.default_rng(1)
+    pts, nrm, mat = rng.normal(size=(50, 3)), rng.normal(size=(50, 3)), np.zeros(50, np.int64)
+    lights = Lights.from_list([dict(kind="distant", direction=(0.0, 0.0, -1.0), specular=(1.0, 1.0, 1.0))])
+    calls = []
+    monkeypatch.setattr(L, "sun_diffuse_kernel", lambda *a: calls.append(1) or a[-1].fill(7.0))
+    out = L.numba_lighting(pts, nrm, mat, _materials(rng, 1, 0.0), lights, "phong")
+    assert calls and np.all(out == 7.0)
+    calls.clear()
+    L.numba_lighting(pts, nrm, mat, _materials(rng, 1, 0.5), lights, "phong")
+    assert not calls
+
+
+@pytest.mark.parametrize("bad", [None, np.inf, -np.inf, np.nan])
+def test_all_finite(bad):
+    a = np.random.default_rng(2).normal(size=(1000, 4)) * 1e300
+    a[3, 1] = np.finfo(np.float64).max
+    if bad is not None:
+        a[777, 2] = bad
+    assert all_finite(a.reshape(-1).view(np.int64)) == bool(np.isfinite(a).all())
+    assert all_finite(np.zeros(0, np.int64))
+
+
+def test_buffer_pool_keeps_two_arrays_per_name():
+    pool = BufferPool()
+    a = pool.empty("x", (8, 3))
+    b = pool.empty("x", (8, 3))  # a is held: the second array
+    assert not np.shares_memory(a, b)
+    seen = {a.__array_interface__["data"][0], b.__array_interface__["data"][0]}
+    del a
+    c = pool.empty("x", (8, 3))  # the caller keeps b (the previous frame): a's memory again
+    assert c.__array_interface__["data"][0] in seen and not np.shares_memory(b, c)
+    del b
+    d = pool.empty("x", (4, 3))  # c held, b free
+    assert d.__array_interface__["data"][0] in seen and not np.shares_memory(c, d)
+    e, f = pool.empty("x", (8, 3)), pool.empty("x", (8, 3))  # c, d held: fresh arrays, never a held one
+    for x in (e, f):
+        assert not np.shares_memory(x, c) and not np.shares_memory(x, d)
+    assert pool.empty("x", (8, 3), np.int32).dtype == np.int32
+
+
+def _sphere_scene(cull, diffuse, near, far, eye=2.5, size=(48, 40)):
+    m = icosphere(2)
+    pos, tri = np.asarray(m.positions), np.asarray(m.triangles)
+    nrm = pos / np.linalg.norm(pos, axis=1, keepdims=True)
+    t = 1 / np.tan(np.radians(50) / 2)
+    a = size[0] / size[1]
+    proj = np.array([[t / a, 0, 0, 0], [0, t, 0, 0],
+                     [0, 0, -(far + near) / (far - near), -2 * far * near / (far - near)], [0, 0, -1, 0]])
+    view = np.eye(4)
+    view[2, 3] = -eye
+    mat = Material(ambient=(0.3, 0.2, 0.1), diffuse=diffuse, specular=(0.0, 0.0, 0.0), shininess=8)
+    obj = Object(Mesh(pos, tri, normals=nrm, convex=True), material=mat)
+    return Scene(Camera(view, proj), Viewport(*size), [obj],
+                 [Light(kind="distant", direction=(-1.0, -1.0, -1.0), diffuse=(1.0, 1.0, 1.0))],
+                 shading="gouraud", cull=cull)
+
+
+@pytest.mark.parametrize("cull", ["back", "off"])
+@pytest.mark.parametrize("diffuse", [(0.8, 0.3, 0.2), (2.5, 1.2, 0.1)])  # colours inside [0, 1], and beyond
+@pytest.mark.parametrize("near, far", [(0.1, 10.0), (1.5000001, 3.5000001)])  # the second: depths near 0 and 1
+def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffuse, near, far):
+    s = _sphere_scene(cull, diffuse, near, far)
+    fast = Renderer(s, linear=False)
+    fused = fast.render()
+    ref = Renderer(s, linear=True).render()
+    assert fused.visibility.tri.max() >= 0
+    assert np.array_equal(fused.image, ref.image), f"{cull} {diffuse} {near} {far}"
+    assert np.array_equal(fused.visibility.tri, ref.visibility.tri)
+    assert np.array_equal(fused.visibility.z, ref.visibility.z)
+
+
+@pytest.mark.parametrize("row, what, match", [(0, "point", "points"), (17, "point", "points"),
+                                              (5, "normal", "normals"), (49, "normal", "normals")])
+def test_the_diffuse_kernel_refuses_bad_rows_as_the_check_does(row, what, match):
+    from workbench.errors import InputError
+
+    rng = np.random.default_rng(3)
+    pts, nrm, mat = rng.normal(size=(50, 3)), rng.normal(size=(50, 3)), np.zeros(50, np.int64)
+    if what == "point":
+        pts[row, 1] = np.nan
+    else:
+        nrm[row] = 0.0
+    lights = Lights.from_list([dict(kind="distant", direction=(0.0, 0.0, -1.0))])
+    with pytest.raises(InputError, match=f"{match}.*{row}"):
+        L.numba_lighting(pts, nrm, mat, _materials(rng, 1, 0.0), lights, "phong")
