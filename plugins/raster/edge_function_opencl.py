@@ -18,7 +18,7 @@ b2 z2`` are the same operations on the same bits.  Integer outputs
   the reference emits them (``Fragments3D`` wants triangle order).
 * ``resolve`` (the fused path, with a :class:`DepthTest` or in painter's
   order): the triangles are binned into screen tiles, full-width bands of
-  ``2**BAND_SHIFT = 16`` rows as the Numba twin (two passes, the batch cut
+  ``2**BAND_SHIFT = 16`` rows (the Numba twin's are 32; the result does not depend on it) (two passes, the batch cut
   into consecutive chunks so every tile's list keeps triangle order), then
   **one work item per tile, each a work-group of its own, clears its tile
   and draws its triangles in order** with the depth test (the depth
@@ -86,7 +86,8 @@ from workbench.stages.raster import Fragments3D, Scissor, Visibility, WindowTria
 
 _HERE = Path(__file__).resolve().parent
 
-#: Rows per band of the fused resolve (2**BAND_SHIFT), as the Numba twin.
+#: Rows per band of the fused resolve (2**BAND_SHIFT): 16, half the Numba twin's 32 (more work items
+#: for the device; the result does not depend on the band height).
 BAND_SHIFT = 4
 #: Fewest triangles per work item of the per-triangle kernels (setup, rasterize).
 RUN = 256
