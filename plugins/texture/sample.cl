@@ -405,7 +405,7 @@ __kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global
         STAGED_STORE_##ON                                                                             \
     }                                                                                                 \
 }
-#define CHANNEL(q, sh) ((float)(((q) >> (sh)) & 255u))
+#define CHANNEL(q, sh) ((float)(int)(((q) >> (sh)) & 255u))   /* via int: a uint conversion costs more */
 #define BLEND(sh) lerp1(lerp1(CHANNEL(Q00[k], sh), CHANNEL(Q10[k], sh), a),                           \
                         lerp1(CHANNEL(Q01[k], sh), CHANNEL(Q11[k], sh), a), b)
 #define STAGED_STORE_u8                                                                               \
@@ -504,32 +504,43 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
     }                                                                                                 \
     for (int e = 0; e < 2; ++e) {                                                                     \
         if (fast32 && one) {       /* one level for the block: its fields hoisted, float32 addresses */ \
-            const int lv = K[e][0], off = (int)qinfo[3 * lv], wl = (int)qinfo[3 * lv + 1];           \
+            const int lv = K[e][0], wl = (int)qinfo[3 * lv + 1];                                     \
             const int hl = (int)qinfo[3 * lv + 2], w1 = wl - 1, h1 = hl - 1;                          \
-            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, off,      \
+            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, 0,        \
                                           A[e][k], B[e][k], I[4 * e][k], I[4 * e + 1][k],             \
                                           I[4 * e + 2][k], I[4 * e + 3][k]) }                         \
         } else if (fast32) {       /* a level per sample: sides max(w0 >> k, 1) by shifts */           \
-            for (int k = 0; k < m; ++k) {                                                             \
-                const int lv = K[e][k], off = (int)qinfo[3 * lv];                                     \
+            for (int k = 0; k < m; ++k) {   /* no table look-up here: the loop vectorises */          \
+                const int lv = K[e][k];                                                               \
                 const int wl = max(w0 >> lv, 1), hl = max(h0 >> lv, 1), w1 = wl - 1, h1 = hl - 1;     \
-                ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, off, A[e][k], B[e][k], I[4 * e][k], \
+                ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, 0, A[e][k], B[e][k], I[4 * e][k],   \
                           I[4 * e + 1][k], I[4 * e + 2][k], I[4 * e + 3][k])                          \
             }                                                                                         \
         } else {                                                                                      \
             for (int k = 0; k < m; ++k) { const int lv = K[e][k]; TRI8_ADDRESS(wrap_select) }        \
         }                                                                                             \
     }                                                                                                 \
-    for (int c = 0; c < 8; ++c)                                                                       \
-        for (int k = 0; k < m; ++k) Q[c][k] = words[I[c][k]];                                         \
+    for (int e = 0; e < 2; ++e) {          /* the gathers, each level's texel offset added here */   \
+        if (one) {                                                                                    \
+            const int off = (int)qinfo[3 * K[e][0]];                                                  \
+            for (int c = 4 * e; c < 4 * e + 4; ++c)                                                   \
+                for (int k = 0; k < m; ++k) Q[c][k] = words[off + I[c][k]];                           \
+        } else {                                                                                      \
+            for (int k = 0; k < m; ++k) {                                                             \
+                const int off = (int)qinfo[3 * K[e][k]];                                              \
+                Q[4 * e][k] = words[off + I[4 * e][k]]; Q[4 * e + 1][k] = words[off + I[4 * e + 1][k]]; \
+                Q[4 * e + 2][k] = words[off + I[4 * e + 2][k]]; Q[4 * e + 3][k] = words[off + I[4 * e + 3][k]]; \
+            }                                                                                         \
+        }                                                                                             \
+    }                                                                                                 \
     for (int k = 0; k < m; ++k) {                                                                     \
         const float a0 = A[0][k], b0 = B[0][k], a1 = A[1][k], b1 = B[1][k], f = F[k];                 \
         out[start + k] = T8STORE(0) | (T8STORE(8) << 8) | (T8STORE(16) << 16) | (T8STORE(24) << 24);  \
     }                                                                                                 \
 }
-/* Stage (2) in double for sample k of level lv (e: first or second level). */
+/* Stage (2) in double for sample k of level lv (e: first or second level), indices within the level. */
 #define TRI8_ADDRESS(WRAP)                                                                            \
-            const int off = (int)qinfo[3 * lv], w = (int)qinfo[3 * lv + 1], h = (int)qinfo[3 * lv + 2]; \
+            const int w = (int)qinfo[3 * lv + 1], h = (int)qinfo[3 * lv + 2];                         \
             const double fw = dinfo[4 * lv], fh = dinfo[4 * lv + 1];                                  \
             const double iw = dinfo[4 * lv + 2], ih = dinfo[4 * lv + 3];                              \
             const double x = reduce_coord((double)s[start + k] * fw - 0.5, w, ws);                    \
@@ -538,7 +549,7 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
             A[e][k] = (float)(x - (double)i);                                                         \
             B[e][k] = (float)(y - (double)j);                                                         \
             const int i0 = WRAP(i, w, ws, iw), i1 = WRAP(i + 1, w, ws, iw);                           \
-            const int r0 = off + WRAP(j, h, wt, ih) * w, r1 = off + WRAP(j + 1, h, wt, ih) * w;       \
+            const int r0 = WRAP(j, h, wt, ih) * w, r1 = WRAP(j + 1, h, wt, ih) * w;                   \
             I[4 * e][k] = r0 + i0; I[4 * e + 1][k] = r0 + i1;                                         \
             I[4 * e + 2][k] = r1 + i0; I[4 * e + 3][k] = r1 + i1;
 #define T8CH(c, sh) ((float)(int)((Q[c][k] >> (sh)) & 255u))
