@@ -116,6 +116,7 @@ import numba
 import numpy as np
 from numba import prange
 
+from workbench.render3d._kernels import snap_box
 from workbench.stages.raster import (Fragments3D, Scissor, Visibility, WindowTriangles,
                                      depth_clear_value)
 from workbench_plugins.interp._kernels_numba import _lambda, to_u8
@@ -233,27 +234,13 @@ def _interp3(attrs, t, a, l0, l1, l2):
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _setup(xy, sx0, sy0, sx1, sy1, S, box):
     """Snap (S (M, 6)) and clip each triangle's box of centres (box (M, 4):
-    i0, i1, j0, j1, half-open; empty for zero area), both int32 arrays.  A shift
-    by 8 is the floor division by 256, exactly."""
+    i0, i1, j0, j1, half-open; empty for zero area), both int32 arrays, by the
+    renderer's shared :func:`workbench.render3d._kernels.snap_box`."""
     for t in prange(xy.shape[0]):
-        x0 = np.int64(np.rint(xy[t, 0, 0] * 256.0))
-        y0 = np.int64(np.rint(xy[t, 0, 1] * 256.0))
-        x1 = np.int64(np.rint(xy[t, 1, 0] * 256.0))
-        y1 = np.int64(np.rint(xy[t, 1, 1] * 256.0))
-        x2 = np.int64(np.rint(xy[t, 2, 0] * 256.0))
-        y2 = np.int64(np.rint(xy[t, 2, 1] * 256.0))
-        S[t, 0], S[t, 1], S[t, 2], S[t, 3], S[t, 4], S[t, 5] = x0, y0, x1, y1, x2, y2
-        a2 = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
-        i0 = max(-((128 - min(x0, x1, x2)) >> 8), sx0)  # first centre at or right of the box
-        i1 = min(((max(x0, x1, x2) - 128) >> 8) + 1, sx1)
-        j0 = max(-((128 - min(y0, y1, y2)) >> 8), sy0)
-        j1 = min(((max(y0, y1, y2) - 128) >> 8) + 1, sy1)
-        if a2 == 0 or i0 >= i1 or j0 >= j1:
-            i0 = i1 = j0 = j1 = 0
-        box[t, 0] = i0
-        box[t, 1] = i1
-        box[t, 2] = j0
-        box[t, 3] = j1
+        snap_box(np.int64(np.rint(xy[t, 0, 0] * 256.0)), np.int64(np.rint(xy[t, 0, 1] * 256.0)),
+                 np.int64(np.rint(xy[t, 1, 0] * 256.0)), np.int64(np.rint(xy[t, 1, 1] * 256.0)),
+                 np.int64(np.rint(xy[t, 2, 0] * 256.0)), np.int64(np.rint(xy[t, 2, 1] * 256.0)),
+                 sx0, sy0, sx1, sy1, S, box, t)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)

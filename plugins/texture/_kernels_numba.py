@@ -540,6 +540,17 @@ def _blend2(V, c, k, a, b):
     return _lerp2(V[c, k], V[4 + c, k], V[8 + c, k], V[12 + c, k], a, b)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _blend_levels(V0, V1, k, a0, b0, a1, b1, f):
+    """Trilinear's RGBA of sample k: the bilinear blends of two levels' texels
+    (V0 with weights a0, b0; V1 with a1, b1) and their lerp by f."""
+    r0, r1 = _blend2(V0, 0, k, a0, b0), _blend2(V1, 0, k, a1, b1)
+    g0, g1 = _blend2(V0, 1, k, a0, b0), _blend2(V1, 1, k, a1, b1)
+    x0, x1 = _blend2(V0, 2, k, a0, b0), _blend2(V1, 2, k, a1, b1)
+    l0, l1 = _blend2(V0, 3, k, a0, b0), _blend2(V1, 3, k, a1, b1)
+    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), x0 + f * (x1 - x0), l0 + f * (l1 - l0)
+
+
 @numba.njit(cache=True, nogil=True)
 def _mip_chunk(nearest, s, t, d, lam1, t32, is_u8, scale, pyr, off, lw, lh, lmask, ms, mt, u8out, out_f, out_u,
                lo, hi):
@@ -619,16 +630,8 @@ def _mip_chunk(nearest, s, t, d, lam1, t32, is_u8, scale, pyr, off, lw, lh, lmas
             a1 = A1[k]
             b1 = B1[k]
             f = F[k]
-            r0 = _blend2(V0, 0, k, a0, b0)
-            g0 = _blend2(V0, 1, k, a0, b0)
-            x0 = _blend2(V0, 2, k, a0, b0)
-            l0 = _blend2(V0, 3, k, a0, b0)
-            r1 = _blend2(V1, 0, k, a1, b1)
-            g1 = _blend2(V1, 1, k, a1, b1)
-            x1 = _blend2(V1, 2, k, a1, b1)
-            l1 = _blend2(V1, 3, k, a1, b1)
-            _store(start + k, r0 + f * (r1 - r0), g0 + f * (g1 - g0), x0 + f * (x1 - x0), l0 + f * (l1 - l0),
-                   u8out, out_f, out_u)
+            r, g, x, al = _blend_levels(V0, V1, k, a0, b0, a1, b1, f)
+            _store(start + k, r, g, x, al, u8out, out_f, out_u)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -711,16 +714,8 @@ def _two_levels_chunk(s, t, pyr, o0, w0, h0, mk0s, mk0t, o1, w1, h1, mk1s, mk1t,
                 b0 = B0[k]
                 a1 = A1[k]
                 b1 = B1[k]
-                r0 = _blend2(V0, 0, k, a0, b0)
-                g0 = _blend2(V0, 1, k, a0, b0)
-                x0 = _blend2(V0, 2, k, a0, b0)
-                l0 = _blend2(V0, 3, k, a0, b0)
-                r1 = _blend2(V1, 0, k, a1, b1)
-                g1 = _blend2(V1, 1, k, a1, b1)
-                x1 = _blend2(V1, 2, k, a1, b1)
-                l1 = _blend2(V1, 3, k, a1, b1)
-                _store(start + k, r0 + f * (r1 - r0), g0 + f * (g1 - g0), x0 + f * (x1 - x0), l0 + f * (l1 - l0),
-                       u8out, out_f, out_u)
+                r, g, x, al = _blend_levels(V0, V1, k, a0, b0, a1, b1, f)
+                _store(start + k, r, g, x, al, u8out, out_f, out_u)
         else:
             for k in range(n):
                 a0 = A0[k]

@@ -362,13 +362,13 @@ def merge_positions(cls, ids, src0, clipped_source, dst, clipped_dst, pos, k, fl
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def raster_setup(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, rs, o):
-    """The edge-function rasterizer's per-triangle setup from snapped
-    vertices (1/256 pixel, int64): S[o] the vertices (int32), box[o] the
-    half-open box of centres (i0, i1, j0, j1) clipped to the scissor, empty
-    for zero area, and rs[o] = sign(2A) / |2A| (0 for zero area), exactly as
-    ``workbench_plugins.raster.edge_function_numba`` computes them (a shift
-    by 8 is the floor division by 256)."""
+def snap_box(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, o):
+    """The edge-function rasterizer's snap and box from snapped vertices (1/256
+    pixel, int64): S[o] the vertices (int32), box[o] the half-open box of
+    centres (i0, i1, j0, j1) clipped to the scissor, empty for zero area (a
+    shift by 8 is the floor division by 256); returns twice the signed area.
+    The one definition: ``workbench_plugins.raster.edge_function_numba``'s
+    setup calls it too."""
     S[o, 0], S[o, 1], S[o, 2], S[o, 3], S[o, 4], S[o, 5] = x0, y0, x1, y1, x2, y2
     a2 = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     i0 = max(-((128 - min(x0, x1, x2)) >> 8), sx0)  # first centre at or right of the box
@@ -378,6 +378,14 @@ def raster_setup(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, rs, o):
     if a2 == 0 or i0 >= i1 or j0 >= j1:
         i0 = i1 = j0 = j1 = 0
     box[o, 0], box[o, 1], box[o, 2], box[o, 3] = i0, i1, j0, j1
+    return a2
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def raster_setup(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, rs, o):
+    """:func:`snap_box` and rs[o] = sign(2A) / |2A| (0 for zero area): the
+    rasterizer's per-triangle setup for ``resolve_image``."""
+    a2 = snap_box(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, o)
     if a2 == 0:
         rs[o] = 0.0
     else:
