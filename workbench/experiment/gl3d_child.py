@@ -189,17 +189,23 @@ def _depth_bits() -> int:
         return -1
 
 
+def llvmpipe_context():
+    """``(moderngl, ctx, renderer)``: a standalone EGL context, refused
+    (RuntimeError) unless llvmpipe renders it.  Shared with gltex_child."""
+    import moderngl
+
+    ctx = moderngl.create_standalone_context(backend="egl")
+    renderer = ctx.info.get("GL_RENDERER", "")
+    if "llvmpipe" not in renderer:
+        raise RuntimeError(f"the EGL context renders with {renderer!r}, not llvmpipe")
+    return moderngl, ctx, renderer
+
+
 class Renderer:
     """The context and the loaded mesh's GL objects."""
 
     def __init__(self):
-        import moderngl
-
-        self.mgl = moderngl
-        self.ctx = moderngl.create_standalone_context(backend="egl")
-        self.renderer = self.ctx.info.get("GL_RENDERER", "")
-        if "llvmpipe" not in self.renderer:
-            raise RuntimeError(f"the EGL context renders with {self.renderer!r}, not llvmpipe")
+        self.mgl, self.ctx, self.renderer = llvmpipe_context()
         self.fbo = self.id_fbo = self.vao = self.id_vao = None
         self.config: dict = {}
         self.buf = None

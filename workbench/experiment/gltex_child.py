@@ -90,20 +90,16 @@ class Renderer:
     """The context, the loaded job's textures, programs and framebuffer."""
 
     def __init__(self):
-        import moderngl
+        from workbench.experiment.gl3d_child import llvmpipe_context
 
-        self.mgl = moderngl
-        self.ctx = moderngl.create_standalone_context(backend="egl")
-        self.renderer = self.ctx.info.get("GL_RENDERER", "")
-        if "llvmpipe" not in self.renderer:
-            raise RuntimeError(f"the EGL context renders with {self.renderer!r}, not llvmpipe")
+        self.mgl, self.ctx, self.renderer = llvmpipe_context()
         self.config: dict = {}
         self._objects: list = []
         self.fbo = None
-        self.filters = {"nearest": (moderngl.NEAREST, moderngl.NEAREST, False),
-                        "linear": (moderngl.LINEAR, moderngl.LINEAR, False),
-                        "linear_mipmap_nearest": (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR, True),
-                        "linear_mipmap_linear": (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR, True)}
+        self.filters = {"nearest": (self.mgl.NEAREST, self.mgl.NEAREST, False),
+                        "linear": (self.mgl.LINEAR, self.mgl.LINEAR, False),
+                        "linear_mipmap_nearest": (self.mgl.LINEAR_MIPMAP_NEAREST, self.mgl.LINEAR, True),
+                        "linear_mipmap_linear": (self.mgl.LINEAR_MIPMAP_LINEAR, self.mgl.LINEAR, True)}
 
     def info(self) -> dict:
         return dict(renderer=self.renderer, version=self.ctx.info.get("GL_VERSION", ""),
