@@ -4,7 +4,10 @@ sides, repeat or clamp) against the float64 path that follows the reference
 bit for bit, on named hard cases (texel edges and centres, s = 1.0, -0.0, values
 just below and above 0 and 1/2 texel, subnormals, the +-2**22 texel limit) and
 on random float32 coordinates across many binades.  Also: a coordinate past the
-limit or non-finite sends the block to the general path."""
+limit or non-finite sends the block to the general path.  And the bilinear RGBA8
+kernel's texel-pair path (``_pair_addresses32``: two 64-bit loads per sample from
+the layout of ``prepare_pairs``, clamped edge columns by a weight of 0 or 1)
+against its four-load path: the same output bits, uint8 and float32."""
 
 from __future__ import annotations
 
@@ -114,3 +117,76 @@ def test_log2_block32_accuracy_and_special_values():
     assert (np.abs(got - want) <= 4e-7 + 2.0 ** -23 * np.abs(want)).all()
     special = np.array([0.0, 2.0 ** -130, 2.0 ** -149, np.inf, 1.0], np.float32)
     assert _log2_all(special).tolist() == [-np.inf, -np.inf, -np.inf, np.inf, 0.0]
+
+
+# -- the texel-pair path of the bilinear RGBA8 kernel ---------------------------
+
+def _rgba8(w, h, seed):
+    from workbench.stages.texture import Texture
+
+    rng = np.random.default_rng(seed)
+    return Texture.from_array(rng.integers(0, 256, (h, w, 4), dtype=np.uint8), mipmaps=False)
+
+
+def _bilinear_both(tex, s, t, wrap):
+    """(pair path, four-load path) outputs of bilinear_u8_kernel, uint8 and float32."""
+    lay = K.prepare(tex)
+    t32, _, scale, _, _, lw, lh, lmask = lay
+    pairs, stride = K.prepare_pairs(tex)
+    assert stride == int(lw[0]) + 1
+    ms, mt = K.modes(wrap)
+    res = []
+    for pr, st_ in ((pairs, stride), (K._NO_PAIRS, 0)):
+        u = np.empty(s.shape[0], np.int32)
+        f = np.empty((s.shape[0], 4), np.float32)
+        flat = t32.view(np.int32).reshape(-1)
+        args = (s, t, flat, pr, st_, int(lw[0]), int(lh[0]), scale, ms, mt, lmask[0, 0], lmask[0, 1])
+        assert K.bilinear_u8_kernel(*args, True, np.zeros((1, 4), np.float32), u) == 0
+        assert K.bilinear_u8_kernel(*args, False, f, np.zeros(1, np.int32)) == 0
+        res.append((u, f))
+    return res
+
+
+def check_pairs(s, t, w, h, seed=0):
+    tex = _rgba8(w, h, seed)
+    for wrap in (("repeat", "repeat"), ("clamp_to_edge", "clamp_to_edge"), ("repeat", "clamp_to_edge"),
+                 ("clamp_to_edge", "repeat")):
+        (u0, f0), (u1, f1) = _bilinear_both(tex, s, t, wrap)
+        bad = np.nonzero((u0 != u1) | (f0.view(np.int32) != f1.view(np.int32)).any(axis=1))[0]
+        assert bad.size == 0, (w, h, wrap, s[bad[:3]].tolist(), t[bad[:3]].tolist())
+
+
+@pytest.mark.parametrize("w, h", [(1, 1), (1, 8), (2, 2), (2, 4), (8, 1), (64, 32), (1024, 16)])
+def test_pair_path_bit_identical_on_edges(w, h):
+    """Columns -1, 0, w - 2, w - 1, w and beyond (where clamping puts both texels on
+    one edge and repeat wraps w - 1 to 0), texel centres and edges with their
+    float32 neighbours, in blocks that also hold huge coordinates (those blocks
+    take the four-load path: their output must not change either)."""
+    s = hard_cases(w)
+    s = s[np.abs(s.astype(np.float64)) * w < 2.0 ** 22]
+    t = np.roll(s, 7).copy()
+    check_pairs(s, t, w, h)
+    huge = s.copy()
+    huge[::300] = np.float32(3e6)  # beyond 2**22 texels: that block takes the four-load path
+    check_pairs(huge, t, w, h)
+
+
+@given(st.lists(st.floats(-3.0, 3.0, width=32), min_size=1, max_size=2 * B + 3), st.integers(0, 10),
+       st.integers(0, 10), st.integers(0, 2 ** 16))
+def test_pair_path_bit_identical_random(xs, lw, lh, seed):
+    s = np.asarray(xs, np.float32)
+    check_pairs(s, s[::-1].copy(), 2 ** lw, 2 ** lh, seed)
+
+
+def test_pairs_layout_not_built_where_it_does_not_apply():
+    from workbench.stages.texture import Texture
+
+    assert K.prepare_pairs(_rgba8(6, 4, 1))[1] == 0  # a side not a power of two
+    assert K.prepare_pairs(Texture.from_array(np.zeros((4, 4, 4), np.float32), mipmaps=False))[1] == 0
+    tex = _rgba8(8, 4, 2)
+    words, stride = K.prepare_pairs(tex)
+    assert stride == 9 and words.size == 4 * 9
+    grid = words.view(np.uint32).reshape(4, 9)
+    assert np.array_equal(grid[:, :8], tex.levels[0].view(np.uint32).reshape(4, 8))
+    assert np.array_equal(grid[:, 8], grid[:, 0])
+    assert K.prepare_pairs(tex)[0] is words  # cached

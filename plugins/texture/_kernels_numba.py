@@ -41,8 +41,11 @@ Structure: the hot kernels (bilinear RGBA8, trilinear with one lambda for
 all samples, the general mipmapped kernel, trilinear to uint8) work in
 blocks of 256 samples: (1) weights and texel addresses, (2) the texel
 loads (gathers), (3) the blend and the store, each a simple loop that LLVM
-can vectorise; a ``prange`` over chunks of 16384 samples calls a serial
-chunk function (a prange body with inner loops compiles to slower code).
+can vectorise, with 16 lanes (:func:`_wide`); a ``prange`` over chunks of
+16384 samples calls a serial chunk function (a prange body with inner
+loops compiles to slower code).  Bilinear RGBA8 on power-of-two sides with
+repeat or clamp loads each row's texel pair in one 64-bit load from
+:func:`prepare_pairs`'s padded copy (:func:`_pair_addresses32`).
 Point and anisotropic sampling are one scalar loop over samples.
 
 Trilinear's uint8 output of an RGBA8 texture (:func:`_trilinear8_chunk`)
@@ -76,6 +79,9 @@ import weakref
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from workbench.stages.texture import MAX_ANISOTROPY
 
@@ -87,6 +93,56 @@ _ANISO_SLACK = 2.0 ** -16
 _F0 = np.float32(0.0)
 _HALF = np.float32(0.5)
 _F255 = np.float32(255.0)
+
+
+# -- code generation ------------------------------------------------------------------------------
+
+def _add_fn_attr(attrs, text: str) -> bool:
+    """Add the string attribute ``text`` to an llvmlite function's attribute set
+    (llvmlite's ``add`` accepts only its list of enum attributes; the set
+    prints its items as they are).  False where this llvmlite does not allow
+    it: the kernel then compiles with the target's default width, slower,
+    same results."""
+    try:
+        set.add(attrs, text)
+        return True
+    except TypeError:  # pragma: no cover - another llvmlite
+        return False
+
+
+@intrinsic
+def _wide(typingctx):
+    """Let LLVM vectorise the calling function with 512-bit vectors
+    (the ``prefer-vector-width`` and ``min-legal-vector-width`` function
+    attributes, as clang's ``-mprefer-vector-width=512``).  LLVM's tuning for
+    recent Intel cores prefers 256-bit vectors even where AVX-512 exists;
+    the blend and address loops of the bilinear RGBA8 kernel run 1.4x faster
+    with 16 lanes (benchmarks/bench_texture.py, magnify set).  On a CPU
+    without AVX-512 the attributes change nothing.  Results are the same
+    bits either way (no reassociation, no contraction)."""
+    def codegen(context, builder, signature, args):
+        attrs = builder.function.attributes
+        _add_fn_attr(attrs, '"prefer-vector-width"="512"')
+        _add_fn_attr(attrs, '"min-legal-vector-width"="512"')
+        return context.get_dummy_value()
+    return types.none(), codegen
+
+
+@intrinsic
+def _load_pair(typingctx, words, i):
+    """The texels ``words[i]`` and ``words[i + 1]`` of a 1-D int32 array in one
+    unaligned 64-bit load (little-endian: ``words[i]`` in the low half).  No
+    bounds check: the caller guarantees ``0 <= i < len(words) - 1``."""
+    if not (isinstance(words, types.Array) and words.dtype == types.int32 and words.ndim == 1
+            and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        arr = context.make_array(signature.args[0])(context, builder, args[0])
+        idx = context.cast(builder, args[1], signature.args[1], types.intp)
+        ptr = builder.gep(arr.data, [idx])
+        return builder.load(builder.bitcast(ptr, ir.IntType(64).as_pointer()), align=4)
+    return types.int64(words, i), codegen
 
 
 # -- helpers (inlined into every kernel) ----------------------------------------------------------
@@ -443,59 +499,154 @@ def _block_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I):
     return _general_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pair_addresses32(sb, tb, n, w, h, stride, ms, mt, A, Bw, I):
+    """The float32 fast path of :func:`_addresses32_levels` (power-of-two
+    sides, repeat or clamp, |s w| < 2**22, same positions and floors, so
+    the same texels) for the texel-pair layout of :func:`prepare_pairs`:
+    I[0, k], I[1, k] the index of the left texel of the pair in rows j0 and
+    j1 (row stride ``stride = w + 1``), the right texel the next word.
+    Repeat: the left column ``i0 & (w - 1)``, the pad column holds column 0,
+    so the pair is (i0, i1) as the reference wraps them.  Clamp: the left
+    column is ``clamp(i0, 0, max(w - 2, 0))`` and the weight A is set to 0
+    where i0 < 0 and to 1 where i0 > w - 2, where the reference clamps both
+    columns to the same edge texel: the lerp ``c0 + a (c1 - c0)`` gives that
+    texel exactly with a = 0 (c0) or a = 1 (c1; small integers in float32),
+    so the blend is bit-identical (tests/test_texture_kernels.py); for
+    w = 1 both words are the one texel.  Returns False where a coordinate is
+    beyond +-2**22 texels or not finite (the block then takes the general
+    paths)."""
+    bad = _I32(0)
+    wf = np.float32(w)
+    hf = np.float32(h)
+    wm = _I32(w - 1)
+    top = _I32(max(w - 2, 0))
+    for k in range(n):
+        x = sb[k] * wf
+        y = tb[k] * hf
+        xc = min(max(x, -_L32), _L32)
+        yc = min(max(y, -_L32), _L32)
+        bad = _I32(bad | _I32(xc != x) | _I32(yc != y))  # also true for NaN
+        fx = np.floor(xc - _HALF)
+        fy = np.floor(yc - _HALF)
+        a = xc - (fx + _HALF)
+        ix = _I32(fx)
+        if ms == 0:
+            base = _I32(ix & wm)
+        else:
+            base = _I32(min(max(ix, _I32(0)), top))
+            a = _F0 if ix < _I32(0) else a
+            a = _F1 if ix > top else a
+        A[k] = a
+        Bw[k] = yc - (fy + _HALF)
+        j0, j1 = _pair32(_I32(fy), _I32(h - 1), mt)
+        I[0, k] = _I32(_I32(j0 * _I32(stride)) + base)
+        I[1, k] = _I32(_I32(j1 * _I32(stride)) + base)
+    return bad == 0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pair_modes32(sb, tb, n, w, h, stride, ms, mt, A, Bw, I):
+    """:func:`_pair_addresses32` with one loop per wrap pair repeat/repeat and
+    clamp/clamp (no mode test per sample)."""
+    if ms == 0 and mt == 0:
+        return _pair_addresses32(sb, tb, n, w, h, stride, 0, 0, A, Bw, I)
+    if ms == 1 and mt == 1:
+        return _pair_addresses32(sb, tb, n, w, h, stride, 1, 1, A, Bw, I)
+    return _pair_addresses32(sb, tb, n, w, h, stride, ms, mt, A, Bw, I)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lerp_pairs(Q, k, c, a, b):
+    """Bilinear blend (float32, texel units, lerp form) of channel c of sample
+    k's texels in a (2, 2B) int32 block: row j0's pair Q[0, 2k], Q[0, 2k + 1],
+    row j1's Q[1, 2k], Q[1, 2k + 1]."""
+    return _lerp2(_byte(Q[0, 2 * k], c), _byte(Q[0, 2 * k + 1], c), _byte(Q[1, 2 * k], c),
+                  _byte(Q[1, 2 * k + 1], c), a, b)
+
+
 @numba.njit(cache=True, nogil=True)
-def _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i, lo, hi):
+def _blend_pairs_block(Q, A, Bw, n, u8out, scale, ob_i, ob_f):
+    """Blend one block (phase 3 of :func:`_bilinear_u8_chunk`), 16 lanes
+    (:func:`_wide`): uint8 ``floor(v + 1/2)`` packed into one word per
+    sample, or float32 ``scale v``."""
+    _wide()
+    if u8out:
+        for k in range(n):
+            a = A[k]
+            b = Bw[k]
+            o = _I32(0)
+            for c in range(4):
+                v = _lerp_pairs(Q, k, c, a, b)
+                o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
+            ob_i[k] = o
+    else:
+        for k in range(n):
+            a = A[k]
+            b = Bw[k]
+            for c in range(4):
+                ob_f[k, c] = scale * _lerp_pairs(Q, k, c, a, b)
+
+
+@numba.njit(cache=True, nogil=True)
+def _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i,
+                       lo, hi):
     """Bilinear RGBA8 samples lo..hi-1, in blocks: (1) coordinates, weights and
-    texel addresses (:func:`_block_addresses`, vectorised), (2) the 4 texel
-    words (gathers), (3) the float32 blend in texel units (channels
-    extracted in int32, so the loop stays 32-bit wide and vectorises), and
-    the store.  Blocks are indexed through slices (no
-    negative-index wraparound, so the loads are contiguous).  Returns the
-    number of non-finite coordinates met (they are sampled as 0)."""
+    texel addresses, (2) the texel words (gathers) into a (2, 2B) block, row
+    j0's two texels then row j1's, (3) the float32 blend in texel units and
+    the store (:func:`_blend_pairs_block`).  Where the texel-pair layout
+    applies (``stride`` > 0: power-of-two sides, repeat or clamp, see
+    :func:`prepare_pairs`) a block takes :func:`_pair_addresses32` and two
+    64-bit loads per sample instead of four 32-bit ones; a block it refuses
+    (huge or non-finite coordinates) and every other case take
+    :func:`_block_addresses` and four loads from ``flat``.  16 lanes
+    (:func:`_wide`).  Blocks are indexed through slices (no negative-index
+    wraparound, so the loads are contiguous).  Returns the number of
+    non-finite coordinates met (they are sampled as 0)."""
+    _wide()
     B = _BLOCK
     A = np.empty(B, np.float32)
     Bw = np.empty(B, np.float32)
     I = np.empty((4, B), np.int32)
-    Q = np.empty((4, B), np.int32)
+    Q64 = np.empty((2, B), np.int64)
+    Q = Q64.view(np.int32)
+    use_pairs = stride > 0 and mask_s >= 0 and mask_t >= 0 and ms <= 1 and mt <= 1
     nonfinite = 0
     for start in range(lo, hi, B):
         n = min(B, hi - start)
-        nonfinite += _block_addresses(s[start:start + n], t[start:start + n], n, w, h, ms, mt, mask_s, mask_t,
-                                      A, Bw, I)
-        for m in range(4):
+        sb = s[start:start + n]
+        tb = t[start:start + n]
+        ok = False
+        if use_pairs:
+            ok = _pair_modes32(sb, tb, n, w, h, stride, ms, mt, A, Bw, I)
+            if ok:
+                for m in range(2):
+                    for k in range(n):
+                        Q64[m, k] = _load_pair(pairs, I[m, k])
+        if not ok:
+            nonfinite += _block_addresses(sb, tb, n, w, h, ms, mt, mask_s, mask_t, A, Bw, I)
             for k in range(n):
-                Q[m, k] = flat[np.uint32(I[m, k])]
-        if u8out:
-            ob = out_i[start:start + n]
-            for k in range(n):
-                a = A[k]
-                b = Bw[k]
-                o = _I32(0)
-                for c in range(4):
-                    v = _lerp_words(Q, k, c, a, b)
-                    o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
-                ob[k] = o
-        else:
-            ofb = out_f[start:start + n]
-            for k in range(n):
-                a = A[k]
-                b = Bw[k]
-                for c in range(4):
-                    ofb[k, c] = scale * _lerp_words(Q, k, c, a, b)
+                Q[0, 2 * k] = flat[np.uint32(I[0, k])]
+                Q[0, 2 * k + 1] = flat[np.uint32(I[1, k])]
+                Q[1, 2 * k] = flat[np.uint32(I[2, k])]
+                Q[1, 2 * k + 1] = flat[np.uint32(I[3, k])]
+        _blend_pairs_block(Q, A, Bw, n, u8out, scale, out_i[start:start + n], out_f[start:start + n])
     return nonfinite
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def bilinear_u8_kernel(s, t, flat, w, h, scale, ms, mt, mask_s, mask_t, u8out, out_f, out_i):
+def bilinear_u8_kernel(s, t, flat, pairs, stride, w, h, scale, ms, mt, mask_s, mask_t, u8out, out_f, out_i):
     """The hot path: bilinear in an RGBA8 level 0 (``flat`` its int32 words,
-    row-major), in parallel chunks of :func:`_bilinear_u8_chunk`; returns the
-    number of non-finite coordinates (sampled as 0: the caller raises)."""
+    row-major; ``pairs``, ``stride`` its texel-pair layout from
+    :func:`prepare_pairs`, or a dummy and 0), in parallel chunks of
+    :func:`_bilinear_u8_chunk`; returns the number of non-finite coordinates
+    (sampled as 0: the caller raises)."""
     P = s.shape[0]
     nc = (P + _CHUNK - 1) // _CHUNK
     bad = np.zeros(nc, np.int64)
     for c in numba.prange(nc):
-        bad[c] = _bilinear_u8_chunk(s, t, flat, w, h, ms, mt, mask_s, mask_t, scale, u8out, out_f, out_i,
-                                    c * _CHUNK, min(P, (c + 1) * _CHUNK))
+        bad[c] = _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, scale, u8out,
+                                    out_f, out_i, c * _CHUNK, min(P, (c + 1) * _CHUNK))
     return bad.sum()
 
 
@@ -557,6 +708,7 @@ def _mip_chunk(nearest, s, t, d, lam1, t32, is_u8, scale, pyr, off, lw, lh, lmas
     """Samples lo..hi-1 of trilinear (``nearest`` False) or nearest-level
     mipmapping, in blocks: (1) lambda and the levels, (2) the 2 x 4 texels
     (gathers), (3) the float32 blend and the store."""
+    _wide()
     B = _BLOCK
     last = lw.shape[0] - 1
     one = d.shape[0] == 1
@@ -695,6 +847,7 @@ def _two_levels_chunk(s, t, pyr, o0, w0, h0, mk0s, mk0t, o1, w1, h1, mk1s, mk1t,
     """Trilinear samples lo..hi-1 with one lambda for all: float32 levels at
     offsets o0, o1 blended by f (f = 0: level o0 alone), in blocks as
     _bilinear_u8_chunk: addresses, gathers, a vectorised blend."""
+    _wide()
     B = _BLOCK
     A0 = np.empty(B, np.float32)
     B0 = np.empty(B, np.float32)
@@ -813,6 +966,7 @@ def _trilinear8_chunk(s, t, d, lam1, words, woff, lw, lh, lmask, ms, mt, out_i, 
     under 0.51 level before the final rounding, so within 1 level after it.
     Returns the number of samples with a non-finite coordinate or
     derivative (sampled as coordinate 0 and level 0: the caller raises)."""
+    _wide()
     B = _BLOCK
     last = lw.shape[0] - 1
     one = d.shape[0] == 1
@@ -1049,6 +1203,48 @@ def prepare_u8_levels(texture):
     data = u8_level_words(texture)
     _U8L[key] = (weakref.ref(texture, lambda _r, k=key: _U8L.pop(k, None)), data)
     return data
+
+
+_PAIRS: dict = {}
+_NO_PAIRS = np.zeros(2, np.int32)
+
+
+def prepare_pairs(texture):
+    """Level 0 of an RGBA8 ``texture`` with power-of-two sides as texel pairs:
+    ``(words, stride)``, words the (h, w + 1) int32 texel words flattened, the
+    extra column a copy of column 0, so that the two texels (i, i + 1) of a
+    row that repeat-wrapping pairs are adjacent words for every i (the
+    bilinear kernel loads them at once, :func:`_pair_addresses32`; clamping
+    needs no pad, see there).  4 (w + 1) h bytes, built once per Texture
+    (cached like :func:`prepare`).  ``(dummy, 0)`` where the layout does not
+    apply (a float texture, sides not powers of two, more than 2**31 words,
+    a big-endian machine): the kernels then take the four-load path."""
+    lv = texture.levels[0]
+    h, w = lv.shape[:2]
+    if lv.dtype != np.uint8 or not _LITTLE or _mask(w) < 0 or _mask(h) < 0 or h * (w + 1) >= 2 ** 31:
+        return _NO_PAIRS, 0
+    key = id(texture)
+    hit = _PAIRS.get(key)
+    if hit is not None and hit[0]() is texture:
+        return hit[1]
+    words = np.empty((h, w + 1), np.uint32)
+    words[:, :w] = np.ascontiguousarray(lv).view(np.uint32).reshape(h, w)
+    words[:, w] = words[:, 0]
+    data = (words.view(np.int32).reshape(-1), w + 1)
+    _PAIRS[key] = (weakref.ref(texture, lambda _r, k=key: _PAIRS.pop(k, None)), data)
+    return data
+
+
+def bilinear_u8(texture, lay, s, t, wrap, outs) -> int:
+    """Bilinear samples of an RGBA8 ``texture`` by :func:`bilinear_u8_kernel`
+    (level 0; its texel-pair layout where it applies): the number of
+    non-finite coordinates met (0 normally)."""
+    t32, _, scale, _, _, lw, lh, lmask = lay
+    pairs, stride = prepare_pairs(texture)
+    u8out, out_f, out_u = outs
+    return int(bilinear_u8_kernel(s, t, t32.view(np.int32).reshape(-1), pairs, stride, int(lw[0]), int(lh[0]),
+                                  scale, wrap[0], wrap[1], lmask[0, 0], lmask[0, 1], u8out, out_f,
+                                  out_u.view(np.int32)))
 
 
 def outputs(out):

@@ -2,8 +2,10 @@
 
 RGBA8 textures take the hot path ``bilinear_u8_kernel``: positions,
 weights and texel addresses in float32 / int32 on power-of-two sides
-(exact there, see ``_addresses32``; float64 otherwise), a texel is one
-32-bit load, the four channels are blended in float32 in texel units
+(exact there, see ``_addresses32``; float64 otherwise), a row's two texels
+one 64-bit load there (``prepare_pairs``, ``_pair_addresses32``; else a
+texel is one 32-bit load), 16-lane vectors (``_wide``), the four channels
+are blended in float32 in texel units
 (0..255, lerp form), the uint8 output is ``floor(v + 1/2)`` packed into
 one 32-bit store, and ``repeat`` on a power-of-two side is a bit mask.
 The kernel counts non-finite coordinates itself (``checks_finite``).
@@ -12,8 +14,6 @@ weights come from the same float64 ``x = s n - 1/2`` as the reference,
 so the texels are the same; the values agree within 1e-5 (float32
 blending), uint8 within 1 level.  O(P), one parallel pass.
 """
-
-import numpy as np
 
 from . import _kernels_numba as K
 
@@ -24,10 +24,7 @@ class Numba(K.NumbaSampler):
     def run(self, texture, lay, s, t, derivs, wrap, outs):
         t32, is_u8, scale, pyr, off, lw, lh, lmask = lay
         if is_u8 and int(lw[0]) * int(lh[0]) < 2 ** 31:  # int32 texel addresses; the kernel checks finiteness
-            u8out, out_f, out_u = outs
-            return K.bilinear_u8_kernel(s, t, t32.view(np.int32).reshape(-1), int(lw[0]), int(lh[0]), scale,
-                                        wrap[0], wrap[1], lmask[0, 0], lmask[0, 1], u8out, out_f,
-                                        out_u.view(np.int32)) > 0
+            return K.bilinear_u8(texture, lay, s, t, wrap, outs) > 0
         if K.nonfinite(s, t):
             return True
         K.bilinear_kernel(s, t, *lay, *wrap, *outs)

@@ -309,6 +309,8 @@ __kernel void trilinear_##CN##_##DN##_##TN##_##ON(__global const CT *restrict s,
  * lerp of two values in [0, 255] with a weight in [0, 1] stays between
  * them, so no clamp), float output scale x v.  Run with work-groups of one. */
 #define STAGE 256
+#define WIDE __attribute__((min_vector_width(512)))
+#define VEC16 _Pragma("clang loop vectorize_width(16)")
 
 /* The float32 address path of the staged kernels, where the host found every
  * side a power of two, the wrap modes repeat or clamp_to_edge, the coordinates
@@ -361,7 +363,7 @@ INLINE int wrap_select(int i, int n, int mode, double inv2n)
 }
 
 #define STAGED_KERNEL(CN, CT, ON)                                                                     \
-__kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global const CT *restrict t, \
+__kernel WIDE void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global const CT *restrict t, \
                                          TEXARGS, const float scale, const int ws, const int wt,      \
                                          __global OUT_##ON *restrict out, const long n,               \
                                          const int fast32)                                            \
@@ -377,13 +379,13 @@ __kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global
     if (fast32) {                  /* float32 addresses (see ADDRESS32); the wrap pair unswitched */   \
         const int w1 = w - 1, h1 = h - 1;                                                             \
         if (ws == WRAP_REPEAT && wt == WRAP_REPEAT) {                                                 \
-            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_and, wrap_and, 0,        \
+            VEC16 for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_and, wrap_and, 0,  \
                                           A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
         } else if (ws == WRAP_CLAMP && wt == WRAP_CLAMP) {                                            \
-            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_clamp, wrap_clamp, 0,    \
+            VEC16 for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_clamp, wrap_clamp, 0, \
                                           A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
         } else {                                                                                      \
-            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, WRAP2_S, WRAP2_T, 0,          \
+            VEC16 for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, WRAP2_S, WRAP2_T, 0,    \
                                           A[k], B[k], I00[k], I10[k], I01[k], I11[k]) }               \
         }                                                                                             \
     } else                                                                                            \
@@ -397,10 +399,10 @@ __kernel void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global
         const int r0 = wrap_select(j, h, wt, ih) * w, r1 = wrap_select(j + 1, h, wt, ih) * w;         \
         I00[k] = r0 + i0; I10[k] = r0 + i1; I01[k] = r1 + i0; I11[k] = r1 + i1;                       \
     }                                                                                                 \
-    for (int k = 0; k < m; ++k) {                                                                     \
+    VEC16 for (int k = 0; k < m; ++k) {                                                               \
         Q00[k] = tex32[I00[k]]; Q10[k] = tex32[I10[k]]; Q01[k] = tex32[I01[k]]; Q11[k] = tex32[I11[k]]; \
     }                                                                                                 \
-    for (int k = 0; k < m; ++k) {                                                                     \
+    VEC16 for (int k = 0; k < m; ++k) {                                                               \
         const float a = A[k], b = B[k];                                                               \
         STAGED_STORE_##ON                                                                             \
     }                                                                                                 \
@@ -463,8 +465,17 @@ INLINE float log2f_poly(float r)
     return ex == 0 ? -INFINITY : (ex >= 255 ? INFINITY : v);
 }
 
+/* Stage (2), float32 addresses, a level per sample (the sides by shifts: no
+ * table look-up, so the loop vectorises), one wrap pair per copy. */
+#define TRI8_LEVELS32(WRAPS, WRAPT)                                                                   \
+    VEC16 for (int k = 0; k < m; ++k) {                                                               \
+        const int lv = Ke[k];                                                                         \
+        const int ws_ = w0 >> lv, hs_ = h0 >> lv;   /* selects: PoCL's max() is a call */            \
+        const int wl = ws_ > 1 ? ws_ : 1, hl = hs_ > 1 ? hs_ : 1, w1 = wl - 1, h1 = hl - 1;           \
+        ADDRESS32(s, t, wl, hl, w1, h1, WRAPS, WRAPT, 0, Ae[k], Be[k], I0[k], I1[k], I2[k], I3[k])    \
+    }
 #define TRI8_KERNEL(CN, CT, DN, DT)                                                                   \
-__kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __global const CT *restrict t, \
+__kernel WIDE void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __global const CT *restrict t, \
                                   __global const uint *restrict words, __global const long *restrict qinfo, \
                                   __global const double *restrict dinfo, const int ws, const int wt,  \
                                   __global uint *restrict out, __global const DT *restrict derivs,    \
@@ -480,10 +491,10 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
     int K[2][TSTAGE], I[8][TSTAGE];                                                                   \
     uint Q[8][TSTAGE];                                                                                \
     if (one) {                                                                                        \
-        for (int k = 0; k < m; ++k) LAM[k] = (float)lam1;                                             \
+        VEC16 for (int k = 0; k < m; ++k) LAM[k] = (float)lam1;                                       \
     } else {                                                                                          \
         int bad = 0;                                                                                  \
-        for (int k = 0; k < m; ++k) {                                                                 \
+        VEC16 for (int k = 0; k < m; ++k) {                                                           \
             const long p = start + k;                                                                 \
             const float ux = (float)derivs[4 * p] * w0f, vx = (float)derivs[4 * p + 1] * h0f;         \
             const float uy = (float)derivs[4 * p + 2] * w0f, vy = (float)derivs[4 * p + 3] * h0f;     \
@@ -494,7 +505,7 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
         }                                                                                             \
         if (bad) nonfinite[0] = 1;       /* the host rechecks exactly and names the argument */       \
     }                                                                                                 \
-    for (int k = 0; k < m; ++k) {                                                                     \
+    VEC16 for (int k = 0; k < m; ++k) {                                                               \
         const float lam = LAM[k];                                                                     \
         const int d = lam > 0.0f ? (lam < (float)last ? ifloorf(lam) : last) : 0;                     \
         const int between = lam > 0.0f && d < last;                                                   \
@@ -506,15 +517,19 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
         if (fast32 && one) {       /* one level for the block: its fields hoisted, float32 addresses */ \
             const int lv = K[e][0], wl = (int)qinfo[3 * lv + 1];                                     \
             const int hl = (int)qinfo[3 * lv + 2], w1 = wl - 1, h1 = hl - 1;                          \
-            for (int k = 0; k < m; ++k) { ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, 0,        \
+            VEC16 for (int k = 0; k < m; ++k) { ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, 0,  \
                                           A[e][k], B[e][k], I[4 * e][k], I[4 * e + 1][k],             \
                                           I[4 * e + 2][k], I[4 * e + 3][k]) }                         \
         } else if (fast32) {       /* a level per sample: sides max(w0 >> k, 1) by shifts */           \
-            for (int k = 0; k < m; ++k) {   /* no table look-up here: the loop vectorises */          \
-                const int lv = K[e][k];                                                               \
-                const int wl = max(w0 >> lv, 1), hl = max(h0 >> lv, 1), w1 = wl - 1, h1 = hl - 1;     \
-                ADDRESS32(s, t, wl, hl, w1, h1, WRAP2_S, WRAP2_T, 0, A[e][k], B[e][k], I[4 * e][k],   \
-                          I[4 * e + 1][k], I[4 * e + 2][k], I[4 * e + 3][k])                          \
+            float *restrict Ae = A[e], *restrict Be = B[e];                                          \
+            int *restrict Ke = K[e], *restrict I0 = I[4 * e], *restrict I1 = I[4 * e + 1];            \
+            int *restrict I2 = I[4 * e + 2], *restrict I3 = I[4 * e + 3];                             \
+            if (ws == WRAP_REPEAT && wt == WRAP_REPEAT) {                                             \
+                TRI8_LEVELS32(wrap_and, wrap_and)                                                     \
+            } else if (ws == WRAP_CLAMP && wt == WRAP_CLAMP) {                                        \
+                TRI8_LEVELS32(wrap_clamp, wrap_clamp)                                                 \
+            } else {                                                                                  \
+                TRI8_LEVELS32(WRAP2_S, WRAP2_T)                                                       \
             }                                                                                         \
         } else {                                                                                      \
             for (int k = 0; k < m; ++k) { const int lv = K[e][k]; TRI8_ADDRESS(wrap_select) }        \
@@ -533,7 +548,7 @@ __kernel void trilinear_rgba8_##CN##_##DN(__global const CT *restrict s, __globa
             }                                                                                         \
         }                                                                                             \
     }                                                                                                 \
-    for (int k = 0; k < m; ++k) {                                                                     \
+    VEC16 for (int k = 0; k < m; ++k) {                                                               \
         const float a0 = A[0][k], b0 = B[0][k], a1 = A[1][k], b1 = B[1][k], f = F[k];                 \
         out[start + k] = T8STORE(0) | (T8STORE(8) << 8) | (T8STORE(16) << 16) | (T8STORE(24) << 24);  \
     }                                                                                                 \

@@ -40,9 +40,7 @@ class Numba(K.NumbaSampler):
             last = len(lw) - 1
             if not lam1 > 0 or last == 0:
                 if is_u8 and int(lw[0]) * int(lh[0]) < 2 ** 31:  # magnification of RGBA8: the bilinear hot path
-                    return K.bilinear_u8_kernel(s, t, t32.view(np.int32).reshape(-1), int(lw[0]), int(lh[0]),
-                                                scale, wrap[0], wrap[1], lmask[0, 0], lmask[0, 1], u8out, out_f,
-                                                out_u.view(np.int32)) > 0
+                    return K.bilinear_u8(texture, lay, s, t, wrap, outs) > 0
                 k0, k1, f = 0, 0, 0.0
             elif np.floor(lam1) >= last:
                 k0, k1, f = last, last, 0.0
