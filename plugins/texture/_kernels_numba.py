@@ -565,11 +565,14 @@ def _lerp_pairs(Q, k, c, a, b):
                   _byte(Q[1, 2 * k + 1], c), a, b)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
 def _blend_pairs_block(Q, A, Bw, n, u8out, scale, ob_i, ob_f):
     """Blend one block (phase 3 of :func:`_bilinear_u8_chunk`), 16 lanes
     (:func:`_wide`): uint8 ``floor(v + 1/2)`` packed into one word per
-    sample, or float32 ``scale v``."""
+    sample, or float32 ``scale v``.  Each lerp ``c0 + a (c1 - c0)`` is one
+    fused multiply-add (``contract``: one rounding instead of two, so closer
+    to the exact value; c0 exactly where a = 0, c1 where a = 1, as before);
+    the OpenCL twin contracts the same expressions (``FP_CONTRACT``)."""
     _wide()
     if u8out:
         for k in range(n):

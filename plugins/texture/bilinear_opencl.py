@@ -12,9 +12,11 @@ host side :mod:`._opencl`.
 
 Conventions: ``x`` is formed in double and the weights rounded to float32;
 the blend is the Numba twin's lerp form ``top = T00 + a (T10 - T00)``, ...,
-``top + b (bottom - top)`` in float32 without fused multiply-add, RGBA8
-texels blended in texel units (then x float32(1/255), or rounded straight
-to uint8), so the output is bit-identical to the Numba twin's (tested).
+``top + b (bottom - top)`` in float32, RGBA8 texels blended in texel
+units with each lerp one fused multiply-add (then x float32(1/255), or
+rounded straight to uint8), float textures without fused multiply-add, as
+the Numba twin does, so the output is bit-identical to the Numba twin's
+(tested).
 Tolerance against the float64 reference: the stage's ``TOLERANCE``
 (absolute) on float32 output for texel values of magnitude up to 1, one
 level on uint8 output.

@@ -42,7 +42,9 @@
  *     weight) or a value beyond the edge (clamp_to_edge), so every finite
  *     coordinate is valid.
  *   - FP_CONTRACT OFF: no fused multiply-add, so products and sums round as
- *     NumPy's and Numba's; no fast-math build options.
+ *     NumPy's and Numba's; no fast-math build options.  One exception, as
+ *     its Numba twin: the staged bilinear kernel's lerps (lerp1c) are one
+ *     fused multiply-add each.
  *
  * Storage: one byte buffer per texture holds every level (the host's cache,
  * uploaded once): level 0 RGBA8 (one little-endian uint per texel) or float
@@ -408,8 +410,8 @@ __kernel WIDE void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __g
     }                                                                                                 \
 }
 #define CHANNEL(q, sh) ((float)(int)(((q) >> (sh)) & 255u))   /* via int: a uint conversion costs more */
-#define BLEND(sh) lerp1(lerp1(CHANNEL(Q00[k], sh), CHANNEL(Q10[k], sh), a),                           \
-                        lerp1(CHANNEL(Q01[k], sh), CHANNEL(Q11[k], sh), a), b)
+#define BLEND(sh) lerp1c(lerp1c(CHANNEL(Q00[k], sh), CHANNEL(Q10[k], sh), a),                           \
+                        lerp1c(CHANNEL(Q01[k], sh), CHANNEL(Q11[k], sh), a), b)
 #define STAGED_STORE_u8                                                                               \
         out[start + k] = (uint)((int)(BLEND(0) + 0.5f) | ((int)(BLEND(8) + 0.5f) << 8)                \
                                 | ((int)(BLEND(16) + 0.5f) << 16) | ((int)(BLEND(24) + 0.5f) << 24));
@@ -418,6 +420,13 @@ __kernel WIDE void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __g
         out[4 * (start + k) + 2] = scale * BLEND(16); out[4 * (start + k) + 3] = scale * BLEND(24);
 
 INLINE float lerp1(float p, float q, float a) { return p + a * (q - p); }
+/* The staged bilinear kernel's lerp, contracted to one fused multiply-add as
+ * the Numba twin's blend (fastmath "contract"): the same bits. */
+INLINE float lerp1c(float p, float q, float a)
+{
+#pragma OPENCL FP_CONTRACT ON
+    return p + a * (q - p);
+}
 
 STAGED_KERNEL(f32, float, u8)
 STAGED_KERNEL(f32, float, f32)
