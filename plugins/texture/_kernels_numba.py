@@ -85,7 +85,7 @@ from numba.extending import intrinsic
 
 from workbench.stages.texture import MAX_ANISOTROPY
 
-from ._levels import u8_level_words
+from ._levels import pair_words, u8_level_words
 
 WRAP_CODES = {"repeat": 0, "clamp_to_edge": 1, "mirrored_repeat": 2}
 _TWO52 = 2.0 ** 52
@@ -1213,27 +1213,18 @@ _NO_PAIRS = np.zeros(2, np.int32)
 
 
 def prepare_pairs(texture):
-    """Level 0 of an RGBA8 ``texture`` with power-of-two sides as texel pairs:
-    ``(words, stride)``, words the (h, w + 1) int32 texel words flattened, the
-    extra column a copy of column 0, so that the two texels (i, i + 1) of a
-    row that repeat-wrapping pairs are adjacent words for every i (the
-    bilinear kernel loads them at once, :func:`_pair_addresses32`; clamping
-    needs no pad, see there).  4 (w + 1) h bytes, built once per Texture
-    (cached like :func:`prepare`).  ``(dummy, 0)`` where the layout does not
-    apply (a float texture, sides not powers of two, more than 2**31 words,
-    a big-endian machine): the kernels then take the four-load path."""
-    lv = texture.levels[0]
-    h, w = lv.shape[:2]
-    if lv.dtype != np.uint8 or not _LITTLE or _mask(w) < 0 or _mask(h) < 0 or h * (w + 1) >= 2 ** 31:
-        return _NO_PAIRS, 0
+    """Level 0 of an RGBA8 ``texture`` with power-of-two sides as texel pairs
+    (:func:`workbench_plugins.texture._levels.pair_words`): ``(words,
+    stride)``, cached per Texture like :func:`prepare`; the bilinear kernel
+    loads a row's two texels at once from it (:func:`_pair_addresses32`).
+    ``(dummy, 0)`` where the layout does not apply (a float texture, sides
+    not powers of two, more than 2**31 words, a big-endian machine): the
+    kernels then take the four-load path."""
     key = id(texture)
     hit = _PAIRS.get(key)
     if hit is not None and hit[0]() is texture:
         return hit[1]
-    words = np.empty((h, w + 1), np.uint32)
-    words[:, :w] = np.ascontiguousarray(lv).view(np.uint32).reshape(h, w)
-    words[:, w] = words[:, 0]
-    data = (words.view(np.int32).reshape(-1), w + 1)
+    data = pair_words(texture) or (_NO_PAIRS, 0)
     _PAIRS[key] = (weakref.ref(texture, lambda _r, k=key: _PAIRS.pop(k, None)), data)
     return data
 

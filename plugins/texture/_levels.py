@@ -9,6 +9,10 @@ cache misses under minification).  The samplers' error budget: 1/2 level
 from this rounding plus float32 blending (about 1e-5 level) and lambda's
 float32 rounding (under 1e-3 level through the level weight), under 0.51
 level before the final rounding, so within the stage's one-level tolerance.
+
+:func:`pair_words` is level 0 of an RGBA8 texture with power-of-two sides
+and column 0 repeated after the last, the layout from which both bilinear
+backends load a row's two texels at once.
 """
 
 from __future__ import annotations
@@ -28,3 +32,25 @@ def u8_level_words(texture) -> tuple[np.ndarray, np.ndarray]:
     woff = np.zeros(len(words), np.int64)
     woff[1:] = np.cumsum([wd.size for wd in words])[:-1]
     return np.ascontiguousarray(np.concatenate(words)).astype(np.int32, copy=False), woff
+
+
+def pair_words(texture) -> tuple[np.ndarray, int] | None:
+    """``(words, stride)``: level 0 of an RGBA8 ``texture`` as (h, w + 1) int32
+    texel words flattened (little-endian RGBA), the extra column a copy of
+    column 0, so that for every column i the texels i and i + 1 that
+    repeat-wrapping pairs are adjacent words (clamping needs no pad: the
+    samplers clamp the left column to [0, w - 2] and weight the edge texel
+    alone); ``stride = w + 1``.  None where the layout does not apply: a
+    float texture, a side not a power of two, 2**31 words or more, a
+    big-endian machine.  4 (w + 1) h bytes; O(texels)."""
+    import sys
+
+    lv = texture.levels[0]
+    h, w = lv.shape[:2]
+    if (lv.dtype != np.uint8 or sys.byteorder != "little" or w & (w - 1) or h & (h - 1)
+            or h * (w + 1) >= 2 ** 31):
+        return None
+    words = np.empty((h, w + 1), np.int32)
+    words[:, :w] = np.ascontiguousarray(lv).view("<i4").reshape(h, w)
+    words[:, w] = words[:, 0]
+    return words.reshape(-1), w + 1
