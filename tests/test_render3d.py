@@ -272,7 +272,7 @@ def test_early_cull_changes_nothing(monkeypatch, name, cull):
     scene = load_scene(__import__("pathlib").Path(__file__).parent.parent / "examples" / "3d" / f"{name}.toml")
     scene.cull = cull
     a = Renderer(scene, size=(96, 64)).render()
-    monkeypatch.setattr(pipeline, "_early_cull", lambda clip, tris, p: np.arange(tris.shape[0]))
+    monkeypatch.setattr(pipeline, "_early_cull", lambda clip, tris, p, indices=True: np.arange(tris.shape[0]))
     b = Renderer(scene, size=(96, 64)).render()
     assert b.stats["after_early_cull"] == b.stats["triangles"]
     assert np.array_equal(a.source, b.source) and np.array_equal(a.image, b.image)

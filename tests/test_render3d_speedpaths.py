@@ -126,17 +126,131 @@ def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffus
     assert np.array_equal(fused.visibility.z, ref.visibility.z)
 
 
+@pytest.mark.parametrize("specular", [0.0, 0.5])  # the diffuse-only kernel's own check, and first_bad_row's
 @pytest.mark.parametrize("row, what, match", [(0, "point", "points"), (17, "point", "points"),
-                                              (5, "normal", "normals"), (49, "normal", "normals")])
-def test_the_diffuse_kernel_refuses_bad_rows_as_the_check_does(row, what, match):
+                                              (5, "normal", "normals"), (49, "normal", "normals"),
+                                              (8, "material", "material"), (49, "negative", "material")])
+def test_the_numba_lighting_reports_bad_rows_and_the_boundary_names_them(row, what, match, specular):
+    """The Numba shade variants set ``checks_rows``: they check the rows in
+    their own pass and return None; the boundary then raises the
+    InputError naming the argument (and the row, for points and normals)."""
     from workbench.errors import InputError
+    from workbench.stages import shade as shade_stage
+    from workbench_plugins.shade.gouraud_numba import Numba
 
     rng = np.random.default_rng(3)
     pts, nrm, mat = rng.normal(size=(50, 3)), rng.normal(size=(50, 3)), np.zeros(50, np.int64)
     if what == "point":
         pts[row, 1] = np.nan
-    else:
+    elif what == "normal":
         nrm[row] = 0.0
+    else:
+        mat[row] = 1 if what == "material" else -3
     lights = Lights.from_list([dict(kind="distant", direction=(0.0, 0.0, -1.0))])
-    with pytest.raises(InputError, match=f"{match}.*{row}"):
-        L.numba_lighting(pts, nrm, mat, _materials(rng, 1, 0.0), lights, "phong")
+    mats = _materials(rng, 1, specular)
+    assert L.numba_lighting(pts, nrm, mat, mats, lights, "phong") is None
+    impl = Numba()
+    assert impl.checks_rows
+    with pytest.raises(InputError, match=f"{match}.*{row}" if what in ("point", "normal") else match) as exc:
+        shade_stage.light(impl, pts, nrm, mat, mats, lights, "phong")
+    assert exc.value.argument == match
+
+
+class _FalseAlarm:
+    """A checks_rows variant that reports a problem on every call."""
+
+    frequency = "vertex"
+    checks_rows = True
+
+    def light(self, points, normals, material, materials, lights, reflection="phong"):
+        return None
+
+
+def test_a_checks_rows_variant_that_reports_still_gets_the_boundary_error():
+    from workbench.errors import InputError
+    from workbench.stages import shade as shade_stage
+
+    rng = np.random.default_rng(4)
+    pts, nrm, mat = rng.normal(size=(20, 3)), rng.normal(size=(20, 3)), np.zeros(20, np.int64)
+    mats = _materials(rng, 1, 0.5)
+    lights = Lights.from_list([dict(kind="distant", direction=(0.0, 0.0, -1.0), diffuse=(1, 1, 1))])
+    for arg, mutate in (("points", lambda: pts.__setitem__((3, 0), np.inf)),
+                        ("normals", lambda: nrm.__setitem__(7, 0.0)),
+                        ("material", lambda: mat.__setitem__(2, 5))):
+        p, n, m = pts.copy(), nrm.copy(), mat.copy()
+        mutate()
+        with pytest.raises(InputError) as exc:
+            shade_stage.light(_FalseAlarm(), pts, nrm, mat, mats, lights, "phong")
+        assert exc.value.argument == arg
+        pts[:], nrm[:], mat[:] = p, n, m
+    # a false alarm on valid rows: the readable equation answers
+    got = shade_stage.light(_FalseAlarm(), pts, nrm, mat, mats, lights, "phong")
+    want = shade_stage.lighting(pts, shade_stage.unit_normals(nrm), mat, mats, lights, "phong")
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("clipper", ["guard_band@numba", "guard_band@reference"])  # window pass, all_finite
+def test_clip_coordinates_that_overflow_are_refused(clipper):
+    from workbench.errors import InputError
+
+    s = _sphere_scene("back", (0.8, 0.3, 0.2), 0.1, 10.0)
+    big = np.asarray(s.objects[0].mesh.positions).copy()
+    big[5] = (1e308, 1e308, 1e308)  # finite, but the projection overflows
+    s.objects[0].mesh = Mesh(big, s.objects[0].mesh.triangles, normals=s.objects[0].mesh.normals)
+    with pytest.raises(InputError) as exc:
+        Renderer(s, {"tri_clip": clipper}, linear=False).render()
+    assert exc.value.argument == "clip coordinates"
+
+
+def test_the_renderers_cached_constant_arrays_are_read_only():
+    r = Renderer(_sphere_scene("back", (0.8, 0.3, 0.2), 0.1, 10.0), linear=False)
+    a = r._constant(10, 3, np.int64)
+    assert a is r._constant(10, 3, np.int64) and not a.flags.writeable and np.all(a == 3)
+    with pytest.raises(ValueError):
+        a[0] = 1
+    r.render()
+    assert all(not c.flags.writeable for c in r._constants.values())
+
+
+@given(st.integers(0, 2**31 - 1), st.integers(1, 6), st.integers(1, 6))
+def test_vertex_window6_gives_the_bits_of_vertex_window(seed, n_reject, n_clip):
+    from workbench.render3d._kernels import vertex_window, vertex_window6
+
+    rng = np.random.default_rng(seed)
+    v = 200
+    clip = rng.normal(size=(v, 4)) * rng.choice([0.5, 2.0, 50.0], size=(v, 1))
+    clip[:20, 3] = rng.choice([0.0, -1.0, 1e-310, 2.0 ** -1022], size=20)  # w at and below w_min
+    clip[20, 1], clip[21, 3] = np.inf, np.nan
+    planes = []
+    for n in (n_clip, n_reject):
+        planes += [rng.integers(0, 3, n).astype(np.int64), rng.choice([1.0, -1.0], n),
+                   rng.choice([1.0, 1.5, 3.0], n) * rng.uniform(0.9, 1.1, n)]
+    outs = []
+    for kernel in (vertex_window, vertex_window6):
+        o = (np.empty((v, 4)), np.empty((v, 2), np.int64), np.empty(v, np.uint8), np.empty(v, np.uint8))
+        bad = kernel(clip, 3.0, 5.0, 512.0, 384.0, 256.0, 2.0 ** -1022, *planes, *o)
+        outs.append((bad,) + o)
+    assert outs[0][0] == outs[1][0] == 2
+    for a, b in zip(outs[0][1:], outs[1][1:]):
+        ok = np.isfinite(clip).all(axis=1)  # (rows with a non-finite coordinate are refused: not compared)
+        assert np.array_equal(a[ok], b[ok])
+
+
+def test_materials_and_lights_are_kept_while_unchanged():
+    s = _sphere_scene("back", (0.8, 0.3, 0.2), 0.1, 10.0)
+    r = Renderer(s, linear=False)
+    a = r.render().image
+    m, li = r.materials(), r.lights()
+    assert r.materials() is m and r.lights() is li and not m.diffuse.flags.writeable
+    s.objects[0].material.diffuse = (0.2, 0.9, 0.2)  # a changed material: made again
+    b = r.render().image
+    assert r.materials() is not m and not np.array_equal(a, b)
+    assert np.array_equal(b, Renderer(s, linear=False).render().image)
+    s.lights[0].direction = (1.0, -1.0, -1.0)  # a changed light
+    c = r.render().image
+    assert r.lights() is not li and np.array_equal(c, Renderer(s, linear=False).render().image)
+    view = s.camera.view.copy()
+    view[0, 3] = 0.3  # a moved camera moves the eye-space lights
+    s.camera.view = view
+    d = r.render().image
+    assert not np.array_equal(c, d) and np.array_equal(d, Renderer(s, linear=False).render().image)

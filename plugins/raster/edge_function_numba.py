@@ -44,6 +44,12 @@ batches:
   split_renormalise + the lighting kernel + the conversion), tested in
   tests/test_render3d_fastpaths.py.  The renderer may pass the setup
   (snapped vertices, boxes, 1 / 2A) it computed while writing the batch.
+  An indexed batch (``indexed_batches``: the renderer's
+  ``IndexedWindowTriangles``, vertex ids into per-vertex window
+  coordinates and attributes) drawn with interpolated colours is read at
+  its vertices: the renderer then writes 52 bytes a triangle instead of
+  224 and the draw reads about 60 instead of 170 (the 1M-triangle
+  terrain's frame about 110 -> 88 ms on one thread; tests/test_render3d_indexed.py).
 
 Performance notes (measured, see benchmarks/bench_raster.py): the
 Visibility of a 1024 x 1024 buffer is 40 MB (int64 tri, 3 float64 b,
@@ -79,6 +85,10 @@ triangles' ~20 fragments leave LLVM's vector loop mostly to its scalar
 remainder), unsigned triangle indices (no change), the same depth-range
 shortcut in Phong's id-and-depth loop (0.3 ms of 32), one band for the
 whole frame (1.2-1.35x slower on the icospheres, 0.98x on the terrain).
+Tried and dropped in the sixth round: boxes of at most 2 x 2 centres
+(89% of the terrain's) tested centre by centre without the row loops
+(the draw 32.4 against 31.9 ms: no gain; as a helper function with 31
+arguments, which Numba cannot inline, 35% slower).
 Bands of 32 rows instead of 16 (fewer triangles drawn twice, once per band
 they meet): frame time ratios 16-row / 32-row of 1.03 / 1.03 / 1.01 /
 1.02 (culled, unculled, Phong, terrain) on one thread and 1.03 / 1.00 /
@@ -176,8 +186,8 @@ def _quantize(z, code):
 
 
 @numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _start(S, z, t, i0, j0):
-    """Per-triangle setup shared by both kernels: 1/|2A|, the vertex depths,
+def _start(S, t, i0, j0):
+    """Per-triangle setup shared by both kernels: 1/|2A|,
     the edge biases and steps, and the biased edge functions at the first
     centre (i0, j0) of the box; a centre is covered iff all three are >= 0."""
     (a2, ax0, ay0, dx0, dy0, ax1, ay1, dx1, dy1,
@@ -189,7 +199,7 @@ def _start(S, z, t, i0, j0):
     f0 = dx0 * (py - ay0) - dy0 * (px - ax0) + c0
     f1 = dx1 * (py - ay1) - dy1 * (px - ax1) + c1
     f2 = dx2 * (py - ay2) - dy2 * (px - ax2) + c2
-    return (1.0 / np.float64(a2), z[t, 0], z[t, 1], z[t, 2], c0, c1, c2,
+    return (1.0 / np.float64(a2), c0, c1, c2,
             dx0, dy0, dx1, dy1, dx2, dy2, f0, f1, f2)
 
 
@@ -231,6 +241,15 @@ def _interp3(attrs, t, a, l0, l1, l2):
             l0 * attrs[t, 0, a + 2] + l1 * attrs[t, 1, a + 2] + l2 * attrs[t, 2, a + 2])
 
 
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _interp3_at(attrs, r0, r1, r2, c0, c1, c2, a, l0, l1, l2):
+    """:func:`_interp3` with corner k's attributes at attrs[r_k, c_k]
+    (a gathered batch: r_k = t, c_k = k; an indexed one: r_k the vertex, c_k = 0)."""
+    return (l0 * attrs[r0, c0, a] + l1 * attrs[r1, c1, a] + l2 * attrs[r2, c2, a],
+            l0 * attrs[r0, c0, a + 1] + l1 * attrs[r1, c1, a + 1] + l2 * attrs[r2, c2, a + 1],
+            l0 * attrs[r0, c0, a + 2] + l1 * attrs[r1, c1, a + 2] + l2 * attrs[r2, c2, a + 2])
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _setup(xy, sx0, sy0, sx1, sy1, S, box):
     """Snap (S (M, 6)) and clip each triangle's box of centres (box (M, 4):
@@ -254,8 +273,8 @@ def _rasterize(S, box, z, offsets, write, o_tri, o_i, o_j, o_b, o_z):
             if not write:
                 offsets[t] = 0
             continue
-        (r, z0, z1, z2, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2,
-         f0, f1, f2) = _start(S, z, t, i0, j0)
+        r, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2, f0, f1, f2 = _start(S, t, i0, j0)
+        z0, z1, z2 = z[t, 0], z[t, 1], z[t, 2]
         n = offsets[t] if write else 0
         for j in range(j0, j1):
             e0, e1, e2 = f0, f1, f2
@@ -490,7 +509,7 @@ def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft, fb, fz, want_b,
-               immediate, inv_w, attrs, perspective, source, const, colour8, background, colour_at, out):
+               immediate, inv_w, attrs, perspective, source, const, colour8, background, colour_at, out, vid):
     """Clear the tile [X0, X1) x [Y0, Y1) of the flat buffers and draw the
     triangles items[k0:k1] into it in order, with the depth test (code
     0..3) or the painter's last write (code -1).  ``immediate``: also write
@@ -498,7 +517,14 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
     cleared to ``background``): the source's constant ``colour8`` or the
     colour attributes at ``colour_at`` interpolated with the fragment's
     barycentrics, which are bit for bit those :func:`_shade_tile` evaluates
-    (``float(E_k) / |2A|`` either way), so the bytes are the same."""
+    (``float(E_k) / |2A|`` either way), so the bytes are the same.
+
+    Per-triangle data: ``z`` (M, 3), ``inv_w`` (M, 3), ``attrs`` (M, 3, K);
+    or, for an indexed batch (``vid`` (M, 3) the triangles' vertex ids,
+    not empty), per vertex: ``z`` and ``inv_w`` both the (V, 4) window
+    coordinates (x, y, z, 1/w) and ``attrs`` (V, 1, K), read at the
+    triangle's vertices (the values a gathered batch holds)."""
+    indexed = vid.shape[0] > 0
     for j in range(Y0, Y1):  # clear the tile: one contiguous run per array and row
         q0, q1 = j * width + X0, j * width + X1
         ft[q0:q1] = -1
@@ -517,23 +543,35 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
         j0, j1 = max(np.int64(box[t, 2]), Y0), min(np.int64(box[t, 3]), Y1)
         if i0 >= i1 or j0 >= j1:
             continue
-        (r, z0, z1, z2, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2,
-         f0, f1, f2) = _start(S, z, t, i0, j0)
+        r, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2, f0, f1, f2 = _start(S, t, i0, j0)
+        # where corner k's data lies: row R_k, depth column Z_k, 1/w column W_k, attribute corner A_k
+        if indexed:
+            R0, R1, R2 = np.int64(vid[t, 0]), np.int64(vid[t, 1]), np.int64(vid[t, 2])
+            Z0 = Z1 = Z2 = 2
+            W0 = W1 = W2 = 3
+            A0 = A1 = A2 = 0
+        else:
+            R0 = R1 = R2 = np.int64(t)
+            Z0, Z1, Z2 = 0, 1, 2
+            W0, W1, W2 = 0, 1, 2
+            A0, A1, A2 = 0, 1, 2
+        z0, z1, z2 = z[R0, Z0], z[R1, Z1], z[R2, Z2]
         flat = False
         r8 = g8 = b8 = np.uint8(0)
         iw0 = iw1 = iw2 = 0.0
         if immediate:
             s = source[t]
             flat = const[s]
-            r8, g8, b8 = colour8[s, 0], colour8[s, 1], colour8[s, 2]
-            iw0, iw1, iw2 = inv_w[t, 0], inv_w[t, 1], inv_w[t, 2]
+            if flat:  # (colour8 may have one row only when no source is constant)
+                r8, g8, b8 = colour8[s, 0], colour8[s, 1], colour8[s, 2]
+            iw0, iw1, iw2 = inv_w[R0, W0], inv_w[R1, W1], inv_w[R2, W2]
         if immediate and not flat and not want_b:
             # the interpolated-colour loop on its own, the vertex colours in locals (stores into
             # ``out`` could alias ``attrs`` as far as LLVM knows): fewer flags tested per fragment
             a = colour_at
-            a00, a01, a02 = attrs[t, 0, a], attrs[t, 0, a + 1], attrs[t, 0, a + 2]
-            a10, a11, a12 = attrs[t, 1, a], attrs[t, 1, a + 1], attrs[t, 1, a + 2]
-            a20, a21, a22 = attrs[t, 2, a], attrs[t, 2, a + 1], attrs[t, 2, a + 2]
+            a00, a01, a02 = attrs[R0, A0, a], attrs[R0, A0, a + 1], attrs[R0, A0, a + 2]
+            a10, a11, a12 = attrs[R1, A1, a], attrs[R1, A1, a + 1], attrs[R1, A1, a + 2]
+            a20, a21, a22 = attrs[R2, A2, a], attrs[R2, A2, a + 1], attrs[R2, A2, a + 2]
             painter = code < 0
             if painter:  # no depth buffer: every fragment in the depth range is written
                 _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2, c0, c1, c2, r,
@@ -598,8 +636,8 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
                                     l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
                                     for c in range(3):
                                         a = colour_at + c
-                                        out[3 * q + c] = to_u8(l0 * attrs[t, 0, a] + l1 * attrs[t, 1, a]
-                                                               + l2 * attrs[t, 2, a])
+                                        out[3 * q + c] = to_u8(l0 * attrs[R0, A0, a] + l1 * attrs[R1, A1, a]
+                                                               + l2 * attrs[R2, A2, a])
                 elif seen:
                     break
                 e0 -= dy0 * 256
@@ -621,6 +659,7 @@ def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clea
     ft, fz = vtri.reshape(height * width), vz.reshape(height * width)
     dummy_w, dummy_a, dummy_s = np.empty((0, 3)), np.empty((0, 3, 0)), np.empty(0, np.int64)
     dummy_c, dummy_8 = np.empty(0, np.bool_), np.empty((1, 3), np.uint8)
+    no_vid = np.empty((0, 3), np.int32)
     for s in prange(nslots):
         for tile in range(s, ntx * nty, nslots):
             ty, tx = tile // ntx, tile % ntx
@@ -628,7 +667,7 @@ def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clea
             X1, Y1 = min(X0 + (1 << sx), width), min(Y0 + (1 << sy), height)
             _draw_tile(S, box, z, items, start[tile], start[tile + 1], X0, X1, Y0, Y1, width, code, clear,
                        ft, fb, fz, want_b, False, dummy_w, dummy_a, False, dummy_s, dummy_c, dummy_8, dummy_8[0],
-                       0, dummy_8[0])
+                       0, dummy_8[0], no_vid)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -696,7 +735,7 @@ def _shade_tile(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const, colour8,
-                material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun, bi, bf, out):
+                material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun, bi, bf, out, vid):
     """:func:`_shade_tile` for Phong shading (``lit``), one row at a time in
     passes over the row's lit pixels (the same bits): a scalar pass writes
     the background and constant colours and lists the other pixels (``bi``
@@ -706,7 +745,10 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
     divisions and square roots of consecutive pixels overlap), then the
     lighting: ``sun_lighting``'s passes when ``power_n`` >= 0 (one distant
     light, see ``one_sun``; ``sun`` its parameters), else ``light_point``
-    per pixel.  ``bf`` (13, W) float64 scratch."""
+    per pixel.  ``bf`` (13, W) float64 scratch.  ``vid`` not empty: an
+    indexed batch (``inv_w`` the (V, 4) window coordinates, ``attrs`` (V, 1,
+    K): :func:`_draw_tile`)."""
+    indexed = vid.shape[0] > 0
     (m_ambient, m_diffuse, m_specular, m_emissive, m_shininess, kind, l_ambient, l_diffuse, l_specular,
      l_position, l_direction, cos_cutoff, exponent, attenuation, blinn, bands, threshold) = light
     pq, pi, pt = bi[0], bi[1], bi[2]
@@ -733,9 +775,17 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
             t = pt[p]
             px = pi[p] * 256 + 128
             b0, b1, b2 = _pixel_bary(S, rs[t], t, px, py)
-            l0, l1, l2 = _lambda(b0, b1, b2, inv_w[t, 0], inv_w[t, 1], inv_w[t, 2], perspective)
-            ex, ey, ez = _interp3(attrs, t, a, l0, l1, l2)
-            x, y, zn = _interp3(attrs, t, e, l0, l1, l2)
+            if indexed:  # corner k's row R_k, 1/w column W_k, attribute corner A_k (as _draw_tile)
+                R0, R1, R2 = np.int64(vid[t, 0]), np.int64(vid[t, 1]), np.int64(vid[t, 2])
+                W0 = W1 = W2 = 3
+                A0 = A1 = A2 = 0
+            else:
+                R0 = R1 = R2 = np.int64(t)
+                W0, W1, W2 = 0, 1, 2
+                A0, A1, A2 = 0, 1, 2
+            l0, l1, l2 = _lambda(b0, b1, b2, inv_w[R0, W0], inv_w[R1, W1], inv_w[R2, W2], perspective)
+            ex, ey, ez = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, a, l0, l1, l2)
+            x, y, zn = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, e, l0, l1, l2)
             nrm = np.sqrt(x * x + y * y + zn * zn)  # a vanished normal faces the eye, else +z
             ok = nrm > 0.0
             x2e, y2e, z2e = -ex, -ey, -ez
@@ -770,14 +820,16 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clear, vtri, vz,
                          rs, inv_w, attrs, perspective, source, const, colour8, material, background,
-                         colour_at, eye_at, normal_at, lit, immediate, light, power_n, sun, image):
+                         colour_at, eye_at, normal_at, lit, immediate, light, power_n, sun, image, vid):
     """:func:`_resolve_tiles` (no stored barycentrics) writing the 8-bit
     image too.  Interpolated colours (``lit`` False) are written as each
     fragment is stored (the triangle's data is at hand; for a culled convex
     object each pixel is written once); lit fragments (Phong) are shaded
     per tile by :func:`_shade_tile` right after it is drawn, while its
     visibility is in cache (deferred shading: one lighting computation per
-    pixel, whatever the overdraw)."""
+    pixel, whatever the overdraw).  ``vid`` not empty: an indexed batch
+    (``z``, ``inv_w`` and ``attrs`` per vertex, see :func:`_draw_tile`),
+    drawn immediate or lit (:func:`_shade_rows`), never by :func:`_shade_tile`."""
     height, width = vtri.shape
     ft, fz = vtri.reshape(height * width), vz.reshape(height * width)
     out = image.reshape(height * width * 3)
@@ -789,7 +841,7 @@ def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code
             X1, Y1 = min(X0 + (1 << sx), width), min(Y0 + (1 << sy), height)
             _draw_tile(S, box, z, items, start[tile], start[tile + 1], X0, X1, Y0, Y1, width, code, clear,
                        ft, fb, fz, False, immediate, inv_w, attrs, perspective, source, const, colour8,
-                       background, colour_at, out)
+                       background, colour_at, out, vid)
             if immediate:  # colours were written as the fragments were stored
                 continue
             if not lit:  # interpolated colours: per pixel (passes measured no faster)
@@ -800,7 +852,7 @@ def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code
             bf = np.empty((13, X1 - X0))
             _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const, colour8,
                         material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun, bi, bf,
-                        out)
+                        out, vid)
 
 
 def setup(tris: WindowTriangles, scissor: Scissor, pool=None):
@@ -818,6 +870,9 @@ def setup(tris: WindowTriangles, scissor: Scissor, pool=None):
 
 class Numba:
     """``raster/edge_function@numba``: whole-batch kernels on every Numba thread."""
+
+    #: resolve_image reads an indexed batch (``vertex_ids`` into per-vertex arrays) at its vertices.
+    indexed_batches = True
 
     def __init__(self, shift_x: int | None = None, shift_y: int = BAND_SHIFT, store_b: bool = False):
         # tiles of 2**shift_x x 2**shift_y pixels; shift_x None: full-width bands.  store_b False:
@@ -895,22 +950,42 @@ class Numba:
         (``perspective``).  ``background`` (3,) uint8 elsewhere.  ``setup``:
         (S, box, rs) already computed for ``tris`` and ``scissor`` exactly as
         :func:`setup` and :func:`_inverse_areas` compute them (the renderer
-        computes them while it writes the batch), else None.  Returns the
+        computes them while it writes the batch), else None (rs None alone:
+        computed here when needed).  An indexed batch (``tris.vertex_ids``
+        (M, 3) int32, ``tris.vertex_window`` (V, 4) window x, y, z, 1/w and
+        ``tris.vertex_attrs`` (V, K), as the renderer's
+        ``workbench.render3d.pipeline.IndexedWindowTriangles`` holds them)
+        drawn with interpolated colours or lit (Phong) is read at its
+        vertices (no gathered (M, 3) arrays); otherwise its gathered arrays
+        are used.
+        Returns the
         :class:`Visibility` :meth:`resolve` returns (barycentrics not stored);
         the image has the bytes of the unfused chain.  Degenerate input: an
         empty batch gives the background."""
         S, box, rs = (None, None, None) if setup is None else setup
         S, box, start, items, ntx, nty, sx, sy, nthreads = self._binned(tris, scissor, width, height, S, box)
-        z = np.ascontiguousarray(tris.z, dtype=np.float64)
         code = -1 if depth is None else depth.code
         clear = 1.0 if depth is None else depth_clear_value(code)
         vtri = self._pool.empty("tri", (height, width), np.int64)
         vz = self._pool.empty("z", (height, width))
-        if rs is None:
-            rs = self._pool.empty("rs", tris.n)
-            _inverse_areas(S, rs)
         lit = lighting is not None
         immediate = not lit and (depth is None or tris.n > IMMEDIATE_MIN)
+        vid = getattr(tris, "vertex_ids", None)
+        if vid is not None and (immediate or lit):  # read at the vertices: z and 1/w from the window coordinates
+            win = np.ascontiguousarray(tris.vertex_window, dtype=np.float64)
+            va = np.ascontiguousarray(tris.vertex_attrs, dtype=np.float64)
+            z = inv_w = win
+            attrs = va.reshape(va.shape[0], 1, va.shape[1])
+            vid = np.ascontiguousarray(vid, dtype=np.int32)
+        else:
+            z = np.ascontiguousarray(tris.z, dtype=np.float64)
+            inv_w = np.ascontiguousarray(tris.inv_w, dtype=np.float64)
+            attrs = np.ascontiguousarray(tris.attrs, dtype=np.float64)
+            vid = np.empty((0, 3), np.int32)
+        if rs is None:
+            rs = self._pool.empty("rs", tris.n)
+            if not immediate:  # (the immediate draw computes 1 / |2A| itself)
+                _inverse_areas(S, rs)
         if not lit:  # the kernel's argument types stay fixed: a dummy lighting tuple
             from workbench.stages.shade import Lights, Materials
             from workbench_plugins.shade._lighting_numba import lighting_arrays
@@ -918,12 +993,11 @@ class Numba:
             lighting = lighting_arrays(Materials.single(), Lights.from_list([]), "phong")
         with numba.parallel_chunksize(1):  # tiles handed out one at a time: a late thread takes fewer
             _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, ntx * nty, code, clear, vtri, vz,
-                                 rs, np.ascontiguousarray(tris.inv_w, dtype=np.float64),
-                                 np.ascontiguousarray(tris.attrs, dtype=np.float64), bool(perspective),
+                                 rs, inv_w, attrs, bool(perspective),
                                  np.ascontiguousarray(tris.source, dtype=np.int64),
                                  np.ascontiguousarray(source_const, dtype=np.bool_),
                                  np.ascontiguousarray(source_colour8, dtype=np.uint8).reshape(-1, 3),
                                  np.ascontiguousarray(source_material, dtype=np.int64),
                                  np.ascontiguousarray(background, dtype=np.uint8), int(colour_at), int(eye_at),
-                                 int(normal_at), lit, immediate, lighting, *one_sun(lighting), image)
+                                 int(normal_at), lit, immediate, lighting, *one_sun(lighting), image, vid)
         return Visibility(vtri, None, vz, tris)

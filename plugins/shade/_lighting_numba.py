@@ -30,8 +30,10 @@ of threads.  Per point and light, in the reference's order of operations:
   mostly the amplification of r.v's last bit by the exponent).
 * The kernel normalises the normal itself (``n / |n|``, the same operations
   as :func:`workbench.stages.shade.unit_normals`), after
-  :func:`first_bad_row` has refused non-finite points and zero-length or
-  non-finite normals.
+  :func:`first_bad_row` has found no non-finite point, zero-length or
+  non-finite normal or material index out of range (the variants set
+  ``checks_rows``: ``light`` returns None and the stage boundary names the
+  argument).
 * Toon mode (``bands > 0``, Lake et al. 2000): the diffuse factor ``l.n`` is
   replaced by ``min(ceil(bands l.n), bands) / bands`` and the specular
   factor by 1 if ``spec >= threshold`` else 0, exactly as
@@ -74,7 +76,6 @@ import numpy as np
 
 from workbench.stages.shade import Lights, Materials
 
-from ._common import point_error
 
 #: Relative tolerance of the Numba lighting against the float64 reference.
 TOLERANCE = 1e-12
@@ -91,9 +92,10 @@ PARALLEL_MIN = 1 << 17
 
 
 @numba.njit(cache=True, nogil=True)
-def first_bad_row(points, normals):
-    """(row, what) of the first non-finite point (what 0) or zero-length /
-    non-finite normal (what 1), or (-1, 0) when every row is valid."""
+def first_bad_row(points, normals, material, n_materials):
+    """(row, what) of the first non-finite point (what 0), zero-length /
+    non-finite normal (what 1) or material index outside [0, n_materials)
+    (what 2), or (-1, 0) when every row is valid."""
     for i in range(points.shape[0]):
         if not (math.isfinite(points[i, 0]) and math.isfinite(points[i, 1]) and math.isfinite(points[i, 2])):
             return i, 0
@@ -101,6 +103,8 @@ def first_bad_row(points, normals):
         nn = math.sqrt((nx * nx + ny * ny) + nz * nz)
         if not (nn > 0.0 and math.isfinite(nn)):
             return i, 1
+        if not (0 <= material[i] < n_materials):
+            return i, 2
     return -1, 0
 
 
@@ -293,18 +297,22 @@ def sun_diffuse_kernel(points, normals, material, m_ambient, m_diffuse, m_specul
     not computed (one square root and three divisions a row instead of two
     and six, no power passes).  Checks the rows as it goes: returns how
     many :func:`first_bad_row` would refuse (then ``out`` is invalid), so
-    valid input takes one pass instead of two."""
+    valid input takes one pass instead of two (material indices included:
+    one out of range is counted and material 0 used in its place)."""
     lx, ly, lz = sun[0], sun[1], sun[2]
+    n_materials = m_ambient.shape[0]
     bad = 0
     for p in numba.prange(points.shape[0]):
         nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
         nn = math.sqrt((nx * nx + ny * ny) + nz * nz)
+        m = material[p]
+        in_range = 0 <= m < n_materials
         if not (math.isfinite(points[p, 0]) and math.isfinite(points[p, 1]) and math.isfinite(points[p, 2])
-                and nn > 0.0 and math.isfinite(nn)):
+                and nn > 0.0 and math.isfinite(nn) and in_range):
             bad += 1
+        m = m if in_range else 0
         nx, ny, nz = nx / nn, ny / nn, nz / nn
         ln = (lx * nx + ly * ny) + lz * nz
-        m = material[p]
         c0 = m_emissive[m, 0] + m_ambient[m, 0] * sun[3]
         c1 = m_emissive[m, 1] + m_ambient[m, 1] * sun[4]
         c2 = m_emissive[m, 2] + m_ambient[m, 2] * sun[5]
@@ -370,13 +378,17 @@ def lighting_arrays(materials: Materials, lights: Lights, reflection: str, bands
 
 
 def numba_lighting(points, normals, material, materials: Materials, lights: Lights, reflection: str,
-                   bands: int = 0, threshold: float = 0.5) -> np.ndarray:
-    """Validate the rows, then run :func:`lighting_kernel`; returns (N, 3) float64.
+                   bands: int = 0, threshold: float = 0.5) -> np.ndarray | None:
+    """Check the rows, then run :func:`lighting_kernel`; returns (N, 3) float64,
+    or None when a row is invalid (the stage boundary then names it: the
+    variants set ``checks_rows``).
 
     ``points`` and ``normals`` (N, 3) float64, ``material`` (N,) int64 as the
     stage boundary passes them; normals need not be unit (they are
-    normalised in the kernel).  A non-finite point or a zero-length normal
-    raises ``InputError`` naming ``points`` or ``normals``.
+    normalised in the kernel).  Invalid rows: a non-finite point, a normal
+    of zero or non-finite length, a material index outside
+    ``[0, materials.n)`` (never used to index).  The diffuse-only kernel
+    checks them in its own pass; the others after one :func:`first_bad_row` pass.
     """
     points = np.ascontiguousarray(points, dtype=np.float64)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
@@ -388,17 +400,16 @@ def numba_lighting(points, normals, material, materials: Materials, lights: Ligh
     power_n, sun = one_sun(arrays)
     diffuse_only = power_n >= 0 and not np.any(arrays[2] * sun[9:12])  # one distant light, no specular part
     if not diffuse_only:  # (the diffuse kernel checks the rows itself)
-        bad, what = first_bad_row(points, normals)
+        bad, what = first_bad_row(points, normals, material, materials.n)
         if bad >= 0:
-            raise point_error(points, normals, int(bad), int(what))
+            return None
     threads = numba.get_num_threads()
     if points.shape[0] < PARALLEL_MIN and threads > 1:
         numba.set_num_threads(1)  # this thread's setting only; restored below
     try:
         if diffuse_only:
             if sun_diffuse_kernel(points, normals, material, *arrays[:4], sun, out):
-                bad, what = first_bad_row(points, normals)
-                raise point_error(points, normals, int(bad), int(what))
+                return None
         elif power_n >= 0:  # one distant light: the branch-free passes, the same bits
             sun_lighting_kernel(points, normals, material, *arrays[:4], power_n, sun, out)
         else:
@@ -421,6 +432,10 @@ class NumbaLighting:
     tolerance = TOLERANCE
     bands = 0
     threshold = 0.5
+    #: The rows are checked in the kernel's pass (``light`` returns None on an
+    #: invalid one), not by the stage boundary's NumPy scans (about 5 ms for
+    #: the terrain's 500k vertices): see workbench.stages.shade.
+    checks_rows = True
 
     @property
     def reference_lighting(self):
@@ -429,20 +444,9 @@ class NumbaLighting:
         return lighting
 
     def light(self, points, normals, material, materials: Materials, lights: Lights,
-              reflection: str = "phong") -> np.ndarray:
-        return numba_lighting(points, normals, material, materials, lights, reflection, self.bands,
-                              self.threshold)
-
-    def light_rows(self, points, normals, material, materials: Materials, lights: Lights,
-                   reflection: str = "phong") -> np.ndarray:
-        """:meth:`light` for a caller that bypasses the stage boundary (the
-        renderer's per-vertex lighting, whose material indices it made
-        itself): the boundary's NumPy passes over the rows (isfinite, the
-        normals' lengths) would repeat the kernel's own check
-        (:func:`first_bad_row`: a non-finite point or a zero-length normal is
-        the same ``InputError``), about 5 ms for the terrain's 500k vertices.
-        The caller guarantees (N, 3) points and normals, (N,) valid material
-        indices and a known ``reflection``."""
+              reflection: str = "phong") -> np.ndarray | None:
+        """The colours (N, 3), or None when a row is invalid (``checks_rows``:
+        the boundary then raises the InputError naming it)."""
         return numba_lighting(points, normals, material, materials, lights, reflection, self.bands,
                               self.threshold)
 

@@ -14,7 +14,12 @@ and cull, copy unchanged, clip); :func:`merge_positions`,
 source order straight from the per-vertex arrays, with the rasterizer's
 setup (:func:`raster_setup`), so only triangles that really need clipping
 are assembled as (T, 3, 4) copies.  For the 1M-triangle terrain that took
-a frame from 530 to about 150 ms on one thread.  :class:`BufferPool`
+a frame from 530 to about 150 ms on one thread.  When the fused rasterizer
+reads batches at their vertices (one mesh, nothing clipped: the benchmark
+scenes), :func:`fill_indexed` writes only vertex ids, sources and the
+rasterizer's setup (52 instead of 224 bytes a triangle; the terrain's
+fill 22 -> 9 ms, its frame about 110 -> 90 ms on one thread) and
+:func:`gather_indexed` makes the gathered arrays if anything else reads them.  :class:`BufferPool`
 reuses frame-sized arrays between frames, :func:`threads_for` keeps small
 batches on one thread.  Degenerate input: empty batches are never passed
 in (the callers return early)."""
@@ -237,6 +242,24 @@ def scatter_rows_u8(flat_out, pixels, values):
             flat_out[q, c] = np.uint8(np.rint(v * 255.0))
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _window_vertex(v, x, y, z, w, r, c, w_min, x0, y0, hw, hh, scale, rcode, ccode, win, snap):
+    """Vertex v's outcodes (``c`` gains bit 7 where w < w_min) and, where w >=
+    w_min, its window coordinates (x, y, depth in [0, 1], 1/w) and the
+    rasterizer's snapped x, y (``rint(window * scale)``); zeros elsewhere."""
+    if not w >= w_min:
+        c |= 128
+    rcode[v], ccode[v] = r, c
+    if w >= w_min:
+        xw = x0 + (x / w + 1.0) * hw
+        yw = y0 + (y / w + 1.0) * hh
+        win[v, 0], win[v, 1], win[v, 2], win[v, 3] = xw, yw, (z / w + 1.0) / 2.0, 1.0 / w
+        snap[v, 0], snap[v, 1] = np.int64(np.rint(xw * scale)), np.int64(np.rint(yw * scale))
+    else:
+        win[v, 0] = win[v, 1] = win[v, 2] = win[v, 3] = 0.0
+        snap[v, 0] = snap[v, 1] = 0
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def vertex_window(clip, x0, y0, hw, hh, scale, w_min, caxis, csign, cscale, raxis, rsign, rscale,
                   win, snap, rcode, ccode):
@@ -247,9 +270,15 @@ def vertex_window(clip, x0, y0, hw, hh, scale, w_min, caxis, csign, cscale, raxi
     outcodes the clipper's trivial tests use, with its very expressions:
     rcode bit p set when the vertex is strictly outside reject plane p
     (``rscale w + rsign x_axis < 0``), ccode bit p likewise for clip plane
-    p, and ccode bit 7 when w < w_min."""
+    p, and ccode bit 7 when w < w_min.  Returns how many vertices have a
+    coordinate that is not finite (the renderer refuses those; the other
+    outputs are then meaningless but were written without harm), so the
+    clip array needs no separate :func:`all_finite` pass."""
+    bad = 0
     for v in numba.prange(clip.shape[0]):
         x, y, z, w = clip[v, 0], clip[v, 1], clip[v, 2], clip[v, 3]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z) and np.isfinite(w)):
+            bad += 1
         r = 0
         for q in range(raxis.shape[0]):
             if rscale[q] * w + rsign[q] * clip[v, raxis[q]] < 0.0:
@@ -258,17 +287,52 @@ def vertex_window(clip, x0, y0, hw, hh, scale, w_min, caxis, csign, cscale, raxi
         for q in range(caxis.shape[0]):
             if cscale[q] * w + csign[q] * clip[v, caxis[q]] < 0.0:
                 c |= 1 << q
-        if not w >= w_min:
-            c |= 128
-        rcode[v], ccode[v] = r, c
-        if w >= w_min:
-            xw = x0 + (x / w + 1.0) * hw
-            yw = y0 + (y / w + 1.0) * hh
-            win[v, 0], win[v, 1], win[v, 2], win[v, 3] = xw, yw, (z / w + 1.0) / 2.0, 1.0 / w
-            snap[v, 0], snap[v, 1] = np.int64(np.rint(xw * scale)), np.int64(np.rint(yw * scale))
-        else:
-            win[v, 0] = win[v, 1] = win[v, 2] = win[v, 3] = 0.0
-            snap[v, 0] = snap[v, 1] = 0
+        _window_vertex(v, x, y, z, w, r, c, w_min, x0, y0, hw, hh, scale, rcode, ccode, win, snap)
+    return bad
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _outside(scale_w, sign, x, y, z, axis):
+    """1 when ``scale w + sign x_axis < 0`` (``scale_w`` = scale w), else 0:
+    :func:`vertex_window`'s plane test with the coordinate picked by a
+    select."""
+    return np.int64(scale_w + sign * (x if axis == 0 else (y if axis == 1 else z)) < 0.0)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def vertex_window6(clip, x0, y0, hw, hh, scale, w_min, caxis, csign, cscale, raxis, rsign, rscale,
+                   win, snap, rcode, ccode):
+    """:func:`vertex_window` (the same bits) for at most six clip and six
+    reject planes, their tests written out with the planes' numbers in
+    scalars (padded with planes nothing is outside: scale and sign 0): the
+    loops over plane arrays cost about two thirds of the pass (the
+    terrain's 500k vertices about 7.7 -> 6.7 ms)."""
+    P = np.zeros((2, 6, 3))
+    for q in range(raxis.shape[0]):
+        P[0, q, 0], P[0, q, 1], P[0, q, 2] = raxis[q], rsign[q], rscale[q]
+    for q in range(caxis.shape[0]):
+        P[1, q, 0], P[1, q, 1], P[1, q, 2] = caxis[q], csign[q], cscale[q]
+    a0, a1, a2, a3, a4, a5 = (np.int64(P[0, 0, 0]), np.int64(P[0, 1, 0]), np.int64(P[0, 2, 0]),
+                              np.int64(P[0, 3, 0]), np.int64(P[0, 4, 0]), np.int64(P[0, 5, 0]))
+    s0, s1, s2, s3, s4, s5 = P[0, 0, 1], P[0, 1, 1], P[0, 2, 1], P[0, 3, 1], P[0, 4, 1], P[0, 5, 1]
+    k0, k1, k2, k3, k4, k5 = P[0, 0, 2], P[0, 1, 2], P[0, 2, 2], P[0, 3, 2], P[0, 4, 2], P[0, 5, 2]
+    b0, b1, b2, b3, b4, b5 = (np.int64(P[1, 0, 0]), np.int64(P[1, 1, 0]), np.int64(P[1, 2, 0]),
+                              np.int64(P[1, 3, 0]), np.int64(P[1, 4, 0]), np.int64(P[1, 5, 0]))
+    t0, t1, t2, t3, t4, t5 = P[1, 0, 1], P[1, 1, 1], P[1, 2, 1], P[1, 3, 1], P[1, 4, 1], P[1, 5, 1]
+    m0, m1, m2, m3, m4, m5 = P[1, 0, 2], P[1, 1, 2], P[1, 2, 2], P[1, 3, 2], P[1, 4, 2], P[1, 5, 2]
+    bad = 0
+    for v in numba.prange(clip.shape[0]):
+        x, y, z, w = clip[v, 0], clip[v, 1], clip[v, 2], clip[v, 3]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z) and np.isfinite(w)):
+            bad += 1
+        r = (_outside(k0 * w, s0, x, y, z, a0) | (_outside(k1 * w, s1, x, y, z, a1) << 1)
+             | (_outside(k2 * w, s2, x, y, z, a2) << 2) | (_outside(k3 * w, s3, x, y, z, a3) << 3)
+             | (_outside(k4 * w, s4, x, y, z, a4) << 4) | (_outside(k5 * w, s5, x, y, z, a5) << 5))
+        c = (_outside(m0 * w, t0, x, y, z, b0) | (_outside(m1 * w, t1, x, y, z, b1) << 1)
+             | (_outside(m2 * w, t2, x, y, z, b2) << 2) | (_outside(m3 * w, t3, x, y, z, b3) << 3)
+             | (_outside(m4 * w, t4, x, y, z, b4) << 4) | (_outside(m5 * w, t5, x, y, z, b5) << 5))
+        _window_vertex(v, x, y, z, w, r, c, w_min, x0, y0, hw, hh, scale, rcode, ccode, win, snap)
+    return bad
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -428,6 +492,44 @@ def fill_direct(win, snap, attrs, tris, kept, cls, dst, src0, xy, z, inv_w, sour
                     attrs_o[o, c, a] = attrs[v, a]
         raster_setup(snap[va, 0], snap[va, 1], snap[vb, 0], snap[vb, 1], snap[vc, 0], snap[vc, 1],
                      sx0, sy0, sx1, sy1, S, box, rs, np.int64(o))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def fill_indexed(snap, tris, kept, cls, dst, src0, vid, source, sx0, sy0, sx1, sy1, S, box):
+    """:func:`fill_direct` for an indexed batch: per direct triangle (cls 1)
+    at row dst[n] only its vertex ids ``vid`` (int32), source src0 + t and
+    the rasterizer's snap and box (:func:`snap_box`; no 1 / 2A) are
+    written, 52 bytes instead of 224 (the terrain's 828k triangles: the
+    window coordinates and attributes stay per vertex, read there by the
+    rasterizer and gathered by :func:`gather_indexed` only on demand)."""
+    use_kept = kept.shape[0] > 0
+    for n in numba.prange(cls.shape[0]):
+        if cls[n] != 1:
+            continue
+        t = np.uint64(kept[n]) if use_kept else np.uint64(n)
+        o = np.uint64(dst[n])
+        source[o] = src0 + np.int64(t)
+        va, vb, vc = np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
+        vid[o, 0], vid[o, 1], vid[o, 2] = np.int32(va), np.int32(vb), np.int32(vc)
+        snap_box(snap[va, 0], snap[va, 1], snap[vb, 0], snap[vb, 1], snap[vc, 0], snap[vc, 1],
+                 sx0, sy0, sx1, sy1, S, box, np.int64(o))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def gather_indexed(win, attrs, vid, xy, z, inv_w, attrs_o):
+    """The gathered arrays of an indexed batch: what :func:`fill_direct`
+    writes, from the per-vertex window coordinates ``win`` (x, y, z, 1/w)
+    and attributes at the vertex ids ``vid``."""
+    k = attrs.shape[1]
+    for o in numba.prange(vid.shape[0]):
+        for c in range(3):
+            v = np.uint64(vid[o, c])
+            xy[o, c, 0] = win[v, 0]
+            xy[o, c, 1] = win[v, 1]
+            z[o, c] = win[v, 2]
+            inv_w[o, c] = win[v, 3]
+            for a in range(k):
+                attrs_o[o, c, a] = attrs[v, a]
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)

@@ -145,6 +145,34 @@ def check_mesh(mesh, where: str = "mesh") -> None:
             raise InputError(f"{where}.{name}", f"must have shape ({v}, {width}), got {np.asarray(a).shape}")
 
 
+def _freeze(*arrays) -> None:
+    """Make the float64 (V, 3) ``arrays`` (None skipped) read-only where they
+    own their data: the renderer reads mesh positions and normals frame
+    after frame, and the vertex stage scans a read-only array for NaN and
+    infinities only once (:func:`workbench.stages.vertex.is_frozen`).  A
+    view is left as it is (freezing it would take freezing the array it
+    views, which may hold other data of the caller's): it is scanned every
+    frame."""
+    for a in arrays:
+        if (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 2 and a.shape[-1] == 3
+                and a.base is None):
+            a.flags.writeable = False
+
+
+def _value_key(value):
+    """A hashable, comparable snapshot of nested dicts, lists, tuples,
+    arrays and scalars (arrays as their dtype, shape and bytes)."""
+    if isinstance(value, dict):
+        return tuple((k, _value_key(v)) for k, v in value.items())
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__,) + tuple(_value_key(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return ("array", value.dtype.str, value.shape, value.tobytes())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 def _unlit_colours(obj: Object) -> np.ndarray:
     """Per-vertex unlit colours: the mesh's colours or the material's
     diffuse + emissive."""
@@ -211,17 +239,16 @@ def face_lighting(shade_impl, eye, tris, material: int, materials: Materials, li
 
 
 def vertex_lighting(shade_impl, out, material: int, materials: Materials, lights: Lights, reflection: str,
-                    vcol=None) -> np.ndarray:
+                    vcol=None, index=None) -> np.ndarray:
     """Gouraud's per-vertex lighting (5.6) of a vertex-stage output ``out``
     (eye positions and normals), material ``material`` or, with ``vcol``,
-    the vertex colours as colour material."""
+    the vertex colours as colour material.  ``index``: the (V,) int64
+    array full of ``material`` when the caller keeps one, else made here."""
     nv = len(out.eye)
-    mats, idx = materials, np.full(nv, material, np.int64)
+    idx = np.full(nv, material, np.int64) if index is None else index
+    mats = materials
     if vcol is not None:
         mats, idx = colour_materials(materials, idx, vcol), np.arange(nv)
-    rows = getattr(shade_impl, "light_rows", None)  # a variant that checks the rows itself
-    if rows is not None and reflection in shade_stage.REFLECTIONS and out.normals is not None and nv:
-        return rows(out.eye, out.normals, idx, mats, lights, reflection)
     return shade_stage.light(shade_impl, out.eye, out.normals, idx, mats, lights, reflection)
 
 
@@ -237,6 +264,13 @@ def fragment_materials(materials: Materials, index: np.ndarray, colours: np.ndar
 
 class Renderer:
     """Render ``scene`` through the chain resolved by :func:`plan`.
+
+    The meshes' float64 (V, 3) positions and normals that own their data
+    are made read-only: the scene's geometry is fixed once a renderer
+    draws it (the vertex stage then validates each array once, not every
+    frame; writing into one afterwards raises NumPy's ValueError; change a
+    mesh by giving it new arrays).  Views are left writable and validated
+    every frame.
 
     >>> from workbench.scene3d.model import Camera, Mesh, Object, Scene, Viewport
     >>> tri = Mesh(np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
@@ -260,6 +294,7 @@ class Renderer:
         self._normals: dict[int, np.ndarray] = {}
         for n, o in enumerate(scene.objects):
             check_mesh(o.mesh, f"objects[{n}] ({o.name})")
+            _freeze(o.mesh.positions, o.mesh.normals)
 
     # -- per-frame geometry -------------------------------------------------------
     def _items(self, frame: int) -> list[_Item]:
@@ -286,7 +321,7 @@ class Renderer:
     def _constant(self, n: int, value, dtype) -> np.ndarray:
         """np.full(n, value, dtype), kept from frame to frame (the per-source
         arrays of an unchanged scene: 18 MB a frame for the 1M-triangle
-        terrain).  Shared: the pipeline only reads them."""
+        terrain).  Shared, hence read-only."""
         cache = self.__dict__.setdefault("_constants", {})
         key = (int(n), np.dtype(dtype).str, value.item() if isinstance(value, np.generic) else value)
         a = cache.get(key)
@@ -294,23 +329,45 @@ class Renderer:
             if len(cache) > 64:
                 cache.clear()
             a = cache[key] = np.full(n, value, dtype)
+            a.flags.writeable = False  # shared from frame to frame: nobody may write it
         return a
 
     def _normals_of(self, obj: Object) -> np.ndarray:
         key = id(obj.mesh)
         if key not in self._normals:
             self._normals[key] = _vertex_normals(obj.mesh)
+            _freeze(self._normals[key])  # validated once by the vertex stage, then trusted
         return self._normals[key]
 
     def materials(self) -> Materials:
-        return Materials.from_list([dict(ambient=o.material.ambient, diffuse=o.material.diffuse,
-                                         specular=o.material.specular, emissive=o.material.emissive,
-                                         shininess=o.material.shininess) for o in self.plan.scene.objects]
-                                   or [{}])
+        """The scene's materials (one per object), validated; the same object
+        while the materials' values stay the same (kept from frame to frame)."""
+        items = [dict(ambient=o.material.ambient, diffuse=o.material.diffuse, specular=o.material.specular,
+                      emissive=o.material.emissive, shininess=o.material.shininess)
+                 for o in self.plan.scene.objects] or [{}]
+        return self._kept("materials", _value_key(items), lambda: Materials.from_list(items))
 
     def lights(self) -> Lights:
+        """The scene's lights in eye space, validated; the same object while
+        the lights and the view stay the same (kept from frame to frame)."""
         sc = self.plan.scene
-        return Lights.from_list([l.as_dict() for l in sc.lights]).transformed(sc.camera.view)
+        items = [l.as_dict() for l in sc.lights]
+        view = np.asarray(sc.camera.view, dtype=np.float64)
+        return self._kept("lights", (_value_key(items), view.tobytes()),
+                          lambda: Lights.from_list(items).transformed(view))
+
+    def _kept(self, name: str, key, make):
+        """``make()``, kept while ``key`` stays equal (an error is never
+        kept); its arrays are made read-only, as it is shared."""
+        kept = self.__dict__.setdefault("_kept_values", {})
+        if name in kept and kept[name][0] == key:
+            return kept[name][1]
+        value = make()
+        for a in vars(value).values():
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+        kept[name] = (key, value)
+        return value
 
     # -- the chain ----------------------------------------------------------------
     def render(self, frame: int = 0, exact_shading: bool = False) -> Frame:
@@ -384,14 +441,22 @@ class Renderer:
                     vc = np.broadcast_to(it.constant, (nv, 3))
                 elif frequency == "vertex":
                     vc = lit_vc = vertex_lighting(shade_impl, out, it.material, materials, lights, p.reflection,
-                                                  vcol)
+                                                  vcol, self._constant(nv, it.material, np.int64))
                 else:
                     vc = _unlit_colours(it.obj)
             if k_attr == 3 and isinstance(lit_vc, np.ndarray) and lit_vc.dtype == np.float64 \
                     and lit_vc.shape == (nv, 3) and lit_vc.flags.c_contiguous:
                 attrs = lit_vc  # the lit colours are the only attribute: this frame's own array, no copy
             else:
-                attrs = np.zeros((nv, k_attr))
+                names = dict(attributes)
+                filled = {"colour"} if vc is not None else set()
+                if "eye" in names:
+                    filled |= {"eye", "normal"} if out.normals is not None else {"eye"}
+                if "uv" in names and m.uv is not None and it.constant is None:
+                    filled.add("uv")
+                # every column written below: touched memory of the pool (2 MB a frame of fresh pages for
+                # Phong's 41k-vertex icosphere otherwise), else zeros for the columns left unwritten
+                attrs = pool.empty("vertex_attrs", (nv, k_attr)) if set(names) <= filled else np.zeros((nv, k_attr))
             if vc is not None and attrs is not lit_vc:
                 attrs[:, _slice(attributes, "colour")] = vc
             if "eye" in dict(attributes):
@@ -401,10 +466,17 @@ class Renderer:
             if "uv" in dict(attributes) and m.uv is not None and it.constant is None:
                 attrs[:, _slice(attributes, "uv")] = m.uv
             tl += clock() - a
-            if not _all_finite(out.clip):
+            if direct is not None:  # the window pass checks the clip coordinates too (see _vertex_window)
+                _vertex_window(out.clip, p)
+                finite = _VERTEX_WINDOW[3] == 0
+            else:
+                finite = _all_finite(out.clip)
+            if not finite:
+                for cache in (_VERTEX_WINDOW, _CLASSES, _BYPASS, _POOL):
+                    cache.clear()  # (module-level state of this frame)
                 raise InputError("clip coordinates", f"objects: a vertex of {it.obj.name!r} has non-finite clip "
                                  "coordinates (a position or matrix entry too large)")
-            kept = _early_cull(out.clip, tris, p) if p.cull != "off" else None
+            kept = _early_cull(out.clip, tris, p, direct is None) if p.cull != "off" else None
             if direct is not None:
                 chunks.append(_direct_split(out.clip, attrs, tris, kept, n_src, p, direct))
             elif kept is None:
@@ -443,7 +515,12 @@ class Renderer:
         n_direct, n_rejected, setup = 0, 0, None
         _BYPASS.clear(), _POOL.clear()
         if direct:
-            wt, (n_direct, n_rejected), setup = _merge_direct(direct, wt, p, pool)
+            # an indexed batch (IndexedWindowTriangles) where the fused raster reads it at its vertices
+            names = {n for n, _ in attributes}
+            indexed = not (self.linear or exact_shading or p.post_passes or p.bumped) and \
+                (names <= {"colour"} or (frequency == "fragment" and names <= {"eye", "normal"})) and \
+                getattr(impl["raster"], "indexed_batches", False)
+            wt, (n_direct, n_rejected), setup = _merge_direct(direct, wt, p, pool, indexed)
         t["divide+viewport+cull"] = clock() - a
         a = clock()
         fused = None  # raster, hsr and shading in one pass per tile when the chain allows (_fused_shading)
@@ -741,9 +818,10 @@ def _vertex_window(clip: np.ndarray, p: Plan):
     """Per-vertex window coordinates, snapped (x, y) and the clipper's
     outcodes (:func:`workbench.render3d._kernels.vertex_window`, with the
     planes in :data:`_BYPASS`), computed once per clip array (the last one
-    is remembered, by identity)."""
+    is remembered, by identity, with the number of vertices whose clip
+    coordinates are not all finite: :data:`_VERTEX_WINDOW`)."""
     from ..stages.raster import SUBPIXEL_SCALE
-    from ._kernels import threads_for, vertex_window
+    from ._kernels import threads_for, vertex_window, vertex_window6
 
     if _VERTEX_WINDOW and _VERTEX_WINDOW[0] is clip and _VERTEX_WINDOW[1] == p.viewport:
         return _VERTEX_WINDOW[2]
@@ -756,16 +834,18 @@ def _vertex_window(clip: np.ndarray, p: Plan):
         win, snap = pool.empty("win", (v, 4)), pool.empty("snap", (v, 2), np.int64)
         rcode, ccode = pool.empty("rcode", v, np.uint8), pool.empty("ccode", v, np.uint8)
     planes = _BYPASS[0] if _BYPASS else _FRUSTUM
+    bad = 0
     if v:
         x0, y0, vw, vh = (float(q) for q in p.viewport)
+        kernel = vertex_window6 if planes[0].shape[0] <= 6 and planes[3].shape[0] <= 6 else vertex_window
         with threads_for(v):
-            vertex_window(np.ascontiguousarray(clip), x0, y0, vw / 2.0, vh / 2.0, float(SUBPIXEL_SCALE),
-                          2.0 ** -1022, *planes[:6], win, snap, rcode, ccode)
-    _VERTEX_WINDOW[:] = [clip, p.viewport, (win, snap, rcode, ccode, planes[6])]
+            bad = kernel(np.ascontiguousarray(clip), x0, y0, vw / 2.0, vh / 2.0, float(SUBPIXEL_SCALE),
+                         2.0 ** -1022, *planes[:6], win, snap, rcode, ccode)
+    _VERTEX_WINDOW[:] = [clip, p.viewport, (win, snap, rcode, ccode, planes[6]), int(bad)]
     return _VERTEX_WINDOW[2]
 
 
-_VERTEX_WINDOW: list = []  # (clip, viewport, result) of the last _vertex_window call
+_VERTEX_WINDOW: list = []  # (clip, viewport, result, non-finite vertices) of the last _vertex_window call
 _NO_COLOUR = np.zeros(3)  # the per-triangle colour of a source that is not constant (never read)
 #: The clip volume's planes scale w + sign x_axis >= 0 (near, far, left, right, bottom, top) as clip and
 #: reject planes: the trivial tests every clipper shares (a triangle inside is copied unchanged).
@@ -777,11 +857,14 @@ _BYPASS: list = []
 _POOL: list = []
 
 
-def _early_cull(clip: np.ndarray, tris: np.ndarray, p: Plan) -> np.ndarray:
+def _early_cull(clip: np.ndarray, tris: np.ndarray, p: Plan, indices: bool = True) -> np.ndarray:
     """Indices of the triangles to keep after the early cull (exactly the
     later cull's decision for triangles the clipper copies unchanged):
     class 0 of :func:`workbench.render3d._kernels.classify`, whose classes
-    the direct path (:func:`_direct_split`) then reuses."""
+    the direct path (:func:`_direct_split`) then reuses.  ``indices``
+    False (the direct path, which reads the classes instead): the marker
+    :data:`_CLASSIFIED` rather than the indices (a pass over a 1M-triangle
+    mesh's classes saved)."""
     from ._kernels import classify, threads_for
 
     n = tris.shape[0]
@@ -792,10 +875,11 @@ def _early_cull(clip: np.ndarray, tris: np.ndarray, p: Plan) -> np.ndarray:
             classify(np.ascontiguousarray(clip), np.ascontiguousarray(tris), np.empty(0, np.int64), snap, rcode,
                      ccode, same, {"off": 0, "back": 1, "front": 2}[p.cull], cls)
     _CLASSES[:] = [tris, clip, cls]
-    return np.flatnonzero(cls != 0)
+    return np.flatnonzero(cls != 0) if indices else _CLASSIFIED
 
 
 _CLASSES: list = []  # (tris, clip, classes) of the last _early_cull call
+_CLASSIFIED = np.zeros(0, np.int64)  # _early_cull's answer for the direct path: see _CLASSES
 
 
 def _direct_split(clip, attrs, tris, kept, n_src: int, p: Plan, direct: list):
@@ -810,6 +894,10 @@ def _direct_split(clip, attrs, tris, kept, n_src: int, p: Plan, direct: list):
 
     win, snap, rcode, ccode, same = _vertex_window(clip, p)
     early = bool(_CLASSES) and _CLASSES[0] is tris and _CLASSES[1] is clip and kept is not None  # by _early_cull
+    if kept is _CLASSIFIED and not early:  # (never: _early_cull ran just before) the indices after all
+        kept = _early_cull(clip, tris, p)
+        win, snap, rcode, ccode, same = _vertex_window(clip, p)
+        early = True
     clip, tris = np.ascontiguousarray(clip), np.ascontiguousarray(tris)
     ids = np.empty(0, np.int64) if kept is None or early else np.ascontiguousarray(kept, dtype=np.int64)
     if early:
@@ -827,14 +915,17 @@ def _direct_split(clip, attrs, tris, kept, n_src: int, p: Plan, direct: list):
     return _assemble(clip, attrs, tris[need]) + (n_src + need,)
 
 
-def _merge_direct(direct: list, clipped: WindowTriangles, p: Plan, pool) -> tuple[WindowTriangles, int]:
+def _merge_direct(direct: list, clipped: WindowTriangles, p: Plan, pool,
+                  indexed: bool = False) -> tuple[WindowTriangles, int]:
     """The batch the full path gives: the direct triangles of
     :func:`_direct_split` and the clipped, windowed, culled ones merged in
     source order, in arrays of ``pool`` (a :class:`._kernels.BufferPool`).
     Returns it, the numbers of triangles that bypassed the clipper (culled
     later or not) and that it would have rejected, and the rasterizer's setup of the batch (snapped vertices,
-    boxes, 1 / 2A: the ``setup`` of ``resolve_image``)."""
-    from ._kernels import fill_direct, merge_positions, scatter_window, threads_for
+    boxes, 1 / 2A: the ``setup`` of ``resolve_image``).  With ``indexed``, one
+    mesh and nothing clipped, the batch is an :class:`IndexedWindowTriangles`
+    (vertex ids; its setup without 1 / 2A, None)."""
+    from ._kernels import fill_direct, fill_indexed, merge_positions, scatter_window, threads_for
 
     dst = pool.empty("dst", sum(d[4].size for d in direct), np.int64)
     cdst = pool.empty("cdst", clipped.n, np.int64)
@@ -849,11 +940,19 @@ def _merge_direct(direct: list, clipped: WindowTriangles, p: Plan, pool) -> tupl
         # past the clipper without it: class 1, and class 0 where it was culled after the early cull
         n_inside += int(counts[1]) + (0 if d[6] else int(counts[0]))
         n_rejected += int(counts[3])  # given to the clipper before, and dropped by it
+    sc = (p.scissor.x0, p.scissor.y0, p.scissor.x1, p.scissor.y1)
+    if indexed and len(direct) == 1 and clipped.n == 0 and direct[0][0][0].shape[0] < 2 ** 31:
+        (win, snap), attrs, tris, ids, c, n_src, _ = direct[0]
+        vid, source = pool.empty("vid", (m, 3), np.int32), pool.empty("source", m, np.int64)
+        setup = (pool.empty("S", (m, 6), np.int32), pool.empty("box", (m, 4), np.int32), None)
+        if c.size:
+            with threads_for(c.size):
+                fill_indexed(snap, tris, ids, c, dst[:c.size], n_src, vid, source, *sc, *setup[:2])
+        return IndexedWindowTriangles(win, attrs, vid, source), (n_inside, n_rejected), setup
     k = clipped.attrs.shape[2]
     out = WindowTriangles(pool.empty("xy", (m, 3, 2)), pool.empty("z", (m, 3)), pool.empty("inv_w", (m, 3)),
                           pool.empty("source", m, np.int64), pool.empty("attrs", (m, 3, k)))
     setup = (pool.empty("S", (m, 6), np.int32), pool.empty("box", (m, 4), np.int32), pool.empty("rs", m))
-    sc = (p.scissor.x0, p.scissor.y0, p.scissor.x1, p.scissor.y1)
     o = 0
     for (win, snap), attrs, tris, ids, c, n_src, _ in direct:
         if c.size:
@@ -868,6 +967,46 @@ def _merge_direct(direct: list, clipped: WindowTriangles, p: Plan, pool) -> tupl
                            np.ascontiguousarray(clipped.attrs), out.xy, out.z, out.inv_w, out.source, out.attrs,
                            *sc, *setup)
     return out, (n_inside, n_rejected), setup
+
+
+class IndexedWindowTriangles(WindowTriangles):
+    """A :class:`WindowTriangles` batch held as vertex ids into per-vertex
+    arrays (what :func:`_merge_direct` makes for one mesh none of whose
+    triangles was clipped): ``vertex_ids`` int32 (M, 3), ``vertex_window``
+    (V, 4) window x, y, z, 1/w, ``vertex_attrs`` (V, K), and ``source``
+    (M,).  The fused rasterizer reads it at the vertices (``raster``
+    variants with ``indexed_batches``); the gathered ``xy``, ``z``,
+    ``inv_w`` and ``attrs`` arrays are made on first use
+    (:func:`workbench.render3d._kernels.gather_indexed`), with the values
+    the gathered batch of :func:`_merge_direct` holds, so any other reader
+    sees the same batch.  For the 1M-triangle terrain it writes 52 bytes a
+    triangle instead of 224."""
+
+    def __init__(self, win: np.ndarray, attrs: np.ndarray, vid: np.ndarray, source: np.ndarray):
+        for name, value in (("vertex_window", win), ("vertex_attrs", attrs), ("vertex_ids", vid),
+                            ("source", source)):
+            object.__setattr__(self, name, value)  # (a frozen dataclass)
+
+    def __getattr__(self, name):  # only for attributes not set: the gathered arrays
+        if name not in ("xy", "z", "inv_w", "attrs"):
+            raise AttributeError(name)
+        from ._kernels import gather_indexed
+
+        m, k = self.vertex_ids.shape[0], self.vertex_attrs.shape[1]
+        xy, z, inv_w, attrs = np.empty((m, 3, 2)), np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3, k))
+        if m:
+            gather_indexed(self.vertex_window, self.vertex_attrs, self.vertex_ids, xy, z, inv_w, attrs)
+        for key, value in (("xy", xy), ("z", z), ("inv_w", inv_w), ("attrs", attrs)):
+            object.__setattr__(self, key, value)
+        return object.__getattribute__(self, name)
+
+    @property
+    def n(self) -> int:
+        return int(self.vertex_ids.shape[0])
+
+    @property
+    def n_attrs(self) -> int:
+        return int(self.vertex_attrs.shape[1])
 
 
 def _assemble(clip, attrs, tris):

@@ -40,6 +40,19 @@ materials: Materials, lights: Lights, reflection: str) -> colours (N, 3)``
     :func:`light` refuses non-finite points and zero-length or non-finite
     normals; each variant normalises the normals it is given.
 
+Row checks: the boundary refuses non-finite points, zero-length or
+non-finite normals and material indices outside ``[0, materials.n)``.  By
+default it scans the rows before lighting (NumPy passes: about 5 ms for
+500k rows on this machine).  An implementation that sets
+``checks_rows = True`` takes that scan over: it must stay memory-safe on
+any row (a bad row is lit as some value, an out-of-range material index
+is never used to index) and return ``None`` instead of the colours when
+it met a row that may be invalid; the boundary then runs its exact scans,
+which raise :class:`~workbench.errors.InputError` naming the argument
+(``points``, ``normals`` or ``material``).  A false alarm (the scans find
+nothing) is answered with the variant's ``reference_lighting`` on the
+normalised normals, within the variant's ``tolerance``.
+
 Optional attributes: ``tolerance`` (float, the largest |difference| per
 channel from ``reference_lighting``, relative to max(1, |value|)),
 ``reference_lighting`` (the readable function the variant must match;
@@ -259,7 +272,9 @@ def lighting(points, normals, material, materials: Materials, lights: Lights, re
 
 def light(impl, points, normals, material, materials: Materials, lights: Lights,
           reflection: str = "phong") -> np.ndarray:
-    """Stage boundary: validate once, then call the implementation."""
+    """Stage boundary: validate once, then call the implementation (an
+    implementation with ``checks_rows`` checks the rows in its own pass;
+    see the module docstring)."""
     if reflection not in REFLECTIONS:
         raise InputError("reflection", f"unknown reflection model {reflection!r}; choose phong or blinn")
     points = np.ascontiguousarray(points, dtype=np.float64)
@@ -271,8 +286,24 @@ def light(impl, points, normals, material, materials: Materials, lights: Lights,
         raise InputError("material", f"must have shape ({points.shape[0]},), got {material.shape}")
     if points.shape[0] == 0:
         return np.zeros((0, 3))
+    if getattr(impl, "checks_rows", False):
+        out = impl.light(points, normals, material, materials, lights, reflection)
+        if out is not None:
+            return out
+        _check_rows(points, normals, material, materials)  # raises, naming the argument
+        ref = getattr(impl, "reference_lighting", lighting)  # a false alarm: the readable equation
+        return ref(points, unit_normals(normals), material, materials, lights, reflection)
+    _check_rows(points, normals, material, materials)
+    return impl.light(points, normals, material, materials, lights, reflection)
+
+
+def _check_rows(points, normals, material, materials: Materials) -> None:
+    """The boundary's row scans: finite points, normals of finite non-zero
+    length, material indices in range; an InputError naming the first
+    argument that fails."""
     if not np.all(np.isfinite(points)):
-        raise InputError("points", "must be finite")
+        k = int(np.flatnonzero(~np.isfinite(points).all(axis=1))[0])
+        raise InputError("points", f"must be finite: point {k} is {points[k].tolist()}")
     length = np.einsum("pk,pk->p", normals, normals)
     bad = ~(length > 0) | ~np.isfinite(length)
     if bad.any():
@@ -280,4 +311,3 @@ def light(impl, points, normals, material, materials: Materials, lights: Lights,
         raise InputError("normals", f"normal {k} has zero or non-finite length: {normals[k].tolist()}")
     if material.min() < 0 or material.max() >= materials.n:
         raise InputError("material", f"indices must lie in [0, {materials.n})")
-    return impl.light(points, normals, material, materials, lights, reflection)

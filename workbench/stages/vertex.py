@@ -18,6 +18,16 @@ VertexOut     clip float64 (V, 4); eye float64 (V, 3); normals float64
 ============= ===========================================================
 
 Protocol: ``transform(positions, model_view, projection, normals=None) -> VertexOut``.
+
+Validation once per array: the boundary refuses non-finite positions and
+normals (a min and a max per array, about 2.4 ms per (500k, 3) array on
+this machine).  An array it has validated that cannot change (read-only,
+and so is every array it is a view of: :func:`is_frozen`) is remembered,
+by identity with a weak reference, and not scanned again: a renderer
+drawing frame after frame from the same mesh (whose arrays
+``workbench.render3d.pipeline.Renderer`` makes read-only) validates it
+once.  A writable array is scanned on every call.
+
 Degenerate input: V = 0 gives empty arrays; a zero-length normal after
 transformation is an InputError naming the vertex; a singular model-view
 matrix with normals asked for is an InputError (no normal matrix exists).
@@ -29,6 +39,7 @@ matrix with normals asked for is an InputError (no normal matrix exists).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,13 +85,48 @@ def transform_reference(positions, model_view, projection, normals=None) -> Vert
     return VertexOut(clip, eye4[:, :3] / eye4[:, 3:4], nrm)
 
 
+def is_frozen(a) -> bool:
+    """Whether the contents of ndarray ``a`` cannot change through NumPy:
+    ``a`` is read-only and so is every array it is a view of (a base that
+    is an immutable ``bytes`` object counts as frozen, any other buffer
+    does not)."""
+    while isinstance(a, np.ndarray):
+        if a.flags.writeable:
+            return False
+        a = a.base
+        if a is None:
+            return True
+    return isinstance(a, bytes)
+
+
+#: id -> weak reference of the frozen float64 (V, 3) arrays the boundary has found finite.
+_VALIDATED: dict[int, weakref.ref] = {}
+
+
+def _rows3(value, argument: str) -> np.ndarray:
+    """:func:`as_float_array` (finite float64 (V, 3)), scanning a frozen
+    float64 C-contiguous array only the first time it is seen."""
+    if not (isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2
+            and value.shape[1] == 3 and value.flags.c_contiguous and is_frozen(value)):
+        return as_float_array(value, argument, (3,))
+    key = id(value)
+    ref = _VALIDATED.get(key)
+    if ref is not None and ref() is value:
+        return value
+    as_float_array(value, argument, (3,))  # raises, naming the argument, on NaN or inf
+    _VALIDATED[key] = weakref.ref(value, lambda r, k=key: _VALIDATED.pop(k) if _VALIDATED.get(k) is r else None)
+    return value
+
+
 def transform(impl, positions, model_view, projection, normals=None) -> VertexOut:
-    """Stage boundary: validate once, then call the implementation."""
-    positions = as_float_array(positions, "positions", (3,))
+    """Stage boundary: validate once, then call the implementation.
+    Frozen position and normal arrays (:func:`is_frozen`) are scanned for
+    NaN and infinities only on their first call (see the module docstring)."""
+    positions = _rows3(positions, "positions")
     model_view = as_matrix(model_view, "model_view")
     projection = as_matrix(projection, "projection")
     if normals is not None:
-        normals = as_float_array(normals, "normals", (3,))
+        normals = _rows3(normals, "normals")
         if normals.shape != positions.shape:
             raise InputError("normals", f"must match positions {positions.shape}, got {normals.shape}")
     if not np.allclose(model_view[3], [0, 0, 0, 1]):
