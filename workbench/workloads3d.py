@@ -118,8 +118,8 @@ def bench_terrain(side: int = 708, seed: int = 3) -> tuple[np.ndarray, np.ndarra
             c = amp * np.cos(arg)
             hx += c * fx
             hz += c * fz
-    pos = np.stack([x, h, z], axis=-1).reshape(-1, 3)
-    nrm = np.stack([-hx, np.ones_like(h), -hz], axis=-1).reshape(-1, 3)
+    pos = np.column_stack([x.ravel(), h.ravel(), z.ravel()])  # arrays of their own (not views of a temporary):
+    nrm = np.column_stack([-hx.ravel(), np.ones(h.size), -hz.ravel()])  # the renderer freezes them
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     idx = np.arange(n * n, dtype=np.int64).reshape(n, n)     # [row (z), column (x)]
     v00, v10 = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()   # v10: x + dx

@@ -334,7 +334,7 @@ def terrain(n: int = 64, seed: int = 0, size: float = 10.0, height: float = 1.0,
     y = float(height) * value_noise_fbm(n, seed, octaves)
     step = size / n
     dy_dz, dy_dx = np.gradient(y, step, step)
-    nrm = np.stack([-dy_dx, np.ones_like(y), -dy_dz], axis=-1).reshape(-1, 3)
+    nrm = np.column_stack([-dy_dx.ravel(), np.ones(y.size), -dy_dz.ravel()])  # its own array, not a view
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     pos = np.empty(((n + 1) ** 2, 3))
     pos[:, 0] = np.broadcast_to(xs[None, :], y.shape).reshape(-1)
