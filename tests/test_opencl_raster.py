@@ -413,13 +413,17 @@ def test_shade_bad_input_and_empty(variant, twin):
     assert shade_stage.light(impl, pts[:0], nrm[:0], mat[:0], mats, lights).shape == (0, 3)
     none = shade_stage.light(impl, pts, nrm, mat, mats, Lights.from_list([]))
     assert np.array_equal(none, mats.emissive[mat])
-    for arg, mutate in (("points", lambda p, n: p.__setitem__((7, 1), np.inf)),
-                        ("normals", lambda p, n: n.__setitem__(9, 0.0)),
-                        ("normals", lambda p, n: n.__setitem__((9, 2), np.nan))):
-        p, n = pts.copy(), nrm.copy()
-        mutate(p, n)
-        with pytest.raises(InputError) as exc:
-            impl.light(p, n, mat, mats, lights, "phong")  # the variant's own check (the boundary has one too)
+    for arg, mutate in (("points", lambda p, n, m: p.__setitem__((7, 1), np.inf)),
+                        ("normals", lambda p, n, m: n.__setitem__(9, 0.0)),
+                        ("normals", lambda p, n, m: n.__setitem__((9, 2), np.nan)),
+                        ("material", lambda p, n, m: m.__setitem__(11, mats.n)),
+                        ("material", lambda p, n, m: m.__setitem__(12, -1))):
+        p, n, m = pts.copy(), nrm.copy(), mat.copy()
+        mutate(p, n, m)
+        if getattr(impl, "checks_rows", False):  # the kernel's own check reports the row...
+            assert impl.light(p, n, m, mats, lights, "phong") is None
+        with pytest.raises(InputError) as exc:  # ...and the boundary names the argument
+            shade_stage.light(impl, p, n, m, mats, lights, "phong")
         assert exc.value.argument == arg
 
 

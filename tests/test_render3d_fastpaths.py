@@ -22,7 +22,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from workbench.registry import get_registry
-from workbench.render3d._kernels import BufferPool
+from workbench.render3d.buffers import BufferPool
 from workbench.render3d.pipeline import Renderer
 from workbench.scene3d.model import Camera, Light, Material, Mesh, Object, Scene, Viewport
 

@@ -19,7 +19,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from workbench.render3d._kernels import BufferPool, all_finite
+from workbench.render3d._kernels import all_finite
+from workbench.render3d.buffers import BufferPool
 from workbench.render3d.pipeline import Renderer
 from workbench.scene3d.meshes import icosphere
 from workbench.scene3d.model import Camera, Light, Material, Mesh, Object, Scene, Viewport

@@ -879,7 +879,7 @@ class Numba:
         # the resolve writes only triangle ids and depths, and the Visibility computes the
         # barycentrics (bit-identically) where they are needed.
         self.shift_x, self.shift_y, self.store_b = shift_x, shift_y, store_b
-        from workbench.render3d._kernels import BufferPool
+        from workbench.render3d.buffers import BufferPool
 
         self._pool = BufferPool()  # frame-sized buffers reused between calls (never while referenced)
 

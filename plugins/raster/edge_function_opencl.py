@@ -82,6 +82,7 @@ import numpy as np
 
 from workbench import opencl as ocl
 from workbench.errors import VariantUnavailableError
+from workbench.render3d.buffers import BufferPool
 from workbench.stages.raster import Fragments3D, Scissor, Visibility, WindowTriangles, depth_clear_value
 
 _HERE = Path(__file__).resolve().parent
@@ -103,6 +104,8 @@ class OpenCL:
         self.shift_x, self.shift_y = shift_x, shift_y
         self.kernels = ocl.Kernels(_HERE / "edge_function.cl")
         self._first = True
+        # the resolve's frame-sized outputs, reused while no caller holds them (as the Numba twin's)
+        self._pool = BufferPool()
 
     def _timed_first(self, t0: float) -> None:
         if self._first:
@@ -202,8 +205,8 @@ class OpenCL:
         ocl.run(k.bin_fill, queue, nchunks, *args[:-1], countb, itemsb, local=1)
         code = -1 if depth is None else depth.code
         clear = 1.0 if depth is None else depth_clear_value(code)
-        vtri = np.empty((height, width), np.int64)
-        vz = np.empty((height, width))
+        vtri = self._pool.empty("tri", (height, width), np.int64)
+        vz = self._pool.empty("z", (height, width))
         tb, zvb = ocl.wrap_host(ctx, vtri), ocl.wrap_host(ctx, vz)
         kernel = getattr(k, "resolve_painter" if depth is None else f"resolve_{depth.precision}")
         ocl.run(kernel, queue, nt, Sb, boxb, zb, ocl.wrap_host(ctx, start, writable=False), itemsb,

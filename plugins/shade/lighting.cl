@@ -48,17 +48,18 @@ inline void light_one(const long i, __global const double *points, __global cons
                        __global const double *l_direction, __global const double *cos_cutoff,
                        __global const double *exponent, __global const double *attenuation,
                        const int blinn, const long bands, const double threshold,
-                       volatile __global long *bad, __global double *restrict out)
+                       volatile __global long *bad, __global double *restrict out, const long n_materials)
 {
     const double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
     double nx = normals[3 * i], ny = normals[3 * i + 1], nz = normals[3 * i + 2];
     const double nn = sqrt((nx * nx + ny * ny) + nz * nz);
-    if (!(finite(px) && finite(py) && finite(pz)) || !(nn > 0.0 && finite(nn))) {
+    const long m = material[i];
+    /* a bad row (the host names it: the shade stage's checks_rows) is lit as 0, its index never used */
+    if (!(finite(px) && finite(py) && finite(pz)) || !(nn > 0.0 && finite(nn)) || m < 0 || m >= n_materials) {
         atom_min(bad, i);
         out[3 * i] = out[3 * i + 1] = out[3 * i + 2] = 0.0;
         return;
     }
-    const long m = material[i];
     nx = nx / nn; ny = ny / nn; nz = nz / nn;
     /* the view vector v = -p / |p| (zero at the eye) */
     const double de = sqrt((px * px + py * py) + pz * pz);
@@ -134,11 +135,12 @@ __kernel void lighting(__global const double *points, __global const double *nor
                        __global const double *l_direction, __global const double *cos_cutoff,
                        __global const double *exponent, __global const double *attenuation,
                        const int blinn, const long bands, const double threshold,
-                       volatile __global long *bad, __global double *restrict out, const long n, const long per)
+                       volatile __global long *bad, __global double *restrict out, const long n, const long per,
+                       const long n_materials)
 {
     const long end = min(n, (long)(get_global_id(0) + 1) * per);
     for (long i = get_global_id(0) * per; i < end; ++i)
         light_one(i, points, normals, material, m_ambient, m_diffuse, m_specular, m_emissive, m_shininess,
                   n_lights, kind, l_ambient, l_diffuse, l_specular, l_position, l_direction, cos_cutoff,
-                  exponent, attenuation, blinn, bands, threshold, bad, out);
+                  exponent, attenuation, blinn, bands, threshold, bad, out, n_materials);
 }

@@ -52,7 +52,6 @@ from workbench import opencl as ocl
 from workbench.errors import VariantUnavailableError
 from workbench.stages.shade import Lights, Materials
 
-from ._common import point_error
 
 _HERE = Path(__file__).resolve().parent
 
@@ -77,6 +76,11 @@ class OpenCLLighting:
     tolerance = TOLERANCE
     bands = 0
     threshold = 0.5
+    #: The kernel checks every row (finite point, normal of finite non-zero
+    #: length, material index in range) in its own pass and ``light``
+    #: returns None on a bad one: the stage boundary skips its NumPy scans
+    #: and names the argument only then (workbench.stages.shade).
+    checks_rows = True
 
     def __init__(self):
         self.kernels = ocl.Kernels(_HERE / "lighting.cl")
@@ -93,8 +97,10 @@ class OpenCLLighting:
         return lighting
 
     def light(self, points, normals, material, materials: Materials, lights: Lights,
-              reflection: str = "phong") -> np.ndarray:
-        """(N, 3) unclamped linear RGB of the lighting equation at every point."""
+              reflection: str = "phong") -> np.ndarray | None:
+        """(N, 3) unclamped linear RGB of the lighting equation at every point,
+        or None when a row is invalid (``checks_rows``: the stage boundary
+        then raises the InputError naming it)."""
         points = np.ascontiguousarray(points, dtype=np.float64)
         normals = np.ascontiguousarray(normals, dtype=np.float64)
         material = np.ascontiguousarray(material, dtype=np.int64)
@@ -123,13 +129,11 @@ class OpenCLLighting:
         per = -(-n // items)
         ocl.run(k.lighting, queue, -(-n // per), *bufs, np.int64(L.n), *lbufs, np.int32(reflection == "blinn"),
                 np.int64(self.bands), np.float64(self.threshold), badb, outb, np.int64(n), np.int64(per),
-                local=1)
+                np.int64(m.n), local=1)
         ocl.sync_host(queue, badb, bad)
         ocl.sync_host(queue, outb, out)
         if bad[0] < n:
-            r = int(bad[0])
-            ok = np.all(np.isfinite(points[r]))
-            raise point_error(points, normals, r, 0 if not ok else 1)
+            return None  # the stage boundary runs its scans and raises, naming the argument
         if self._first:
             ocl.COUNTERS.first_calls[self.name] = time.perf_counter() - t0
             self._first = False

@@ -61,7 +61,7 @@ class Numba:
     40 MB a frame of fresh pages otherwise)."""
 
     def __init__(self):
-        from workbench.render3d._kernels import BufferPool
+        from workbench.render3d.buffers import BufferPool
 
         self._pool = BufferPool()
 

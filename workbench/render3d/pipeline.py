@@ -404,7 +404,7 @@ class Renderer:
         bypass = getattr(impl["tri_clip"], "bypass_planes", None)
         direct = [] if bypass is not None else None
         _BYPASS[:] = [] if bypass is None else [bypass(GuardBand.for_viewport(*p.viewport[2:]))]
-        from ._kernels import BufferPool
+        from .buffers import BufferPool
 
         pool = self.__dict__.setdefault("_pool", BufferPool())  # buffers reused from frame to frame
         _POOL[:] = [pool]
