@@ -361,6 +361,76 @@ def _u8_unit(v):
     return np.uint8(np.rint(v * 255.0))
 
 
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, depths, inv_w, perspective,
+               colours, ft, fz, out):
+    """The row walk shared by :func:`_paint_rows` and
+    :func:`_depth_colour_rows`: triangle t's rows j0..j1-1, columns
+    i0..i1-1, edge functions f_k at (i0, j0) stepped by -s_k per pixel and
+    +u_k per row (int64), a row left at the first centre past its span (the
+    triangle is convex).  Each covered centre's depth zz and perspective
+    weights give an interpolated colour written with the fragment.  The
+    callers pass the flags as constants, so each call compiles to its own
+    loop: ``DEPTH`` the z-test (``less`` against ``fz``, the depth
+    quantised by ``code``, or by the 24-bit rule inline with ``Q24``) or
+    the painter's last write; ``FAST`` leaves out the depth-range test and
+    the colour clamp (valid when the caller has shown neither can fail).
+    The per-triangle values come as tuples (a call of more than 30
+    arguments is a ``*args`` call in CPython 3.11, which Numba cannot
+    inline): ``edges`` (f_k, s_k, u_k), ``bias`` (c_k, r), ``depths``
+    z_k, ``inv_w`` 1/w_k, ``colours`` a_kc row by row."""
+    f0, f1, f2, s0, s1, s2, u0, u1, u2 = edges
+    c0, c1, c2, r = bias
+    z0, z1, z2 = depths
+    iw0, iw1, iw2 = inv_w
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = colours
+    for j in range(j0, j1):
+        e0, e1, e2 = f0, f1, f2
+        seen = False
+        qb = j * width
+        for i in range(i0, i1):
+            if (e0 | e1 | e2) >= 0:
+                seen = True
+                w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
+                if FAST or (zz >= 0.0 and zz <= 1.0):
+                    q = np.uint64(qb + i)
+                    zs = zz
+                    if DEPTH:
+                        zs = np.rint(zz * 16777215.0) if Q24 else _quantize(zz, code)  # (Q24: _quantize(zz, 1))
+                    if not DEPTH or zs < fz[q]:
+                        ft[q] = t
+                        fz[q] = zs
+                        l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
+                        v0 = l0 * a00 + l1 * a10 + l2 * a20
+                        v1 = l0 * a01 + l1 * a11 + l2 * a21
+                        v2 = l0 * a02 + l1 * a12 + l2 * a22
+                        if FAST:
+                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = _u8_unit(v0), _u8_unit(v1), _u8_unit(v2)
+                        else:
+                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = to_u8(v0), to_u8(v1), to_u8(v2)
+            elif seen:
+                break  # past the span: the triangle is convex
+            e0 -= s0
+            e1 -= s1
+            e2 -= s2
+        f0 += u0
+        f1 += u1
+        f2 += u2
+
+
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    """(zsafe, unit): every vertex depth strictly inside (0, 1), so the
+    depth-range test cannot fail (z is a convex combination, up to
+    rounding); every colour in [0, 1], so the interpolated one lies in [0, 1
+    + a few ulps] (weights >= 0 summing to 1 up to rounding), for which
+    rint(v * 255) <= 255 and the clamp changes nothing."""
+    zsafe = min(z0, z1, z2) > 1e-9 and max(z0, z1, z2) < 1.0 - 1e-9
+    unit = min(a00, a01, a02, a10, a11, a12, a20, a21, a22) >= 0.0 and \
+        max(a00, a01, a02, a10, a11, a12, a20, a21, a22) <= 1.0
+    return zsafe, unit
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, dy2, c0, c1, c2, r,
                 z0, z1, z2, iw0, iw1, iw2, perspective, a00, a01, a02, a10, a11, a12, a20, a21, a22, ft, fz, out):
@@ -368,66 +438,19 @@ def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, d
     depth buffer (the painter's last write: the culled convex icosphere):
     triangle t's rows j0..j1-1, columns i0..i1-1 (edge functions f_k at
     (i0, j0), biases c_k, r = 1 / |2A|, vertex depths z_k, 1/w_k iw_k,
-    colours a_kc).  When every vertex depth lies strictly inside (0, 1)
-    the depth-range test cannot fail (z is a convex combination, up to
-    rounding) and when every colour lies in [0, 1] so does the interpolated
-    one, up to a few ulps (weights >= 0 summing to 1 up to rounding), for
-    which rint(v * 255) <= 255: the loop then runs without both tests, the
-    same bytes.  The 1024^2 culled icosphere's fused kernel: 12.0 -> 10.4 ms
-    on one thread."""
+    colours a_kc).  Where :func:`_safe_depths_colours` shows that neither
+    the depth-range test nor the colour clamp can fail, the loop runs
+    without both (:func:`_span_rows`), the same bytes.  The 1024^2 culled
+    icosphere's fused kernel: 12.0 -> 10.4 ms on one thread."""
     s0, s1, s2 = dy0 * 256, dy1 * 256, dy2 * 256
     u0, u1, u2 = dx0 * 256, dx1 * 256, dx2 * 256
-    zsafe = min(z0, z1, z2) > 1e-9 and max(z0, z1, z2) < 1.0 - 1e-9
-    unit = min(a00, a01, a02, a10, a11, a12, a20, a21, a22) >= 0.0 and \
-        max(a00, a01, a02, a10, a11, a12, a20, a21, a22) <= 1.0
+    zsafe, unit = _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22)
+    E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
+    A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
     if zsafe and unit and perspective:
-        for j in range(j0, j1):
-            e0, e1, e2 = f0, f1, f2
-            seen = False
-            qb = j * width
-            for i in range(i0, i1):
-                if (e0 | e1 | e2) >= 0:
-                    seen = True
-                    w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
-                    q = np.uint64(qb + i)
-                    ft[q] = t
-                    fz[q] = zz
-                    l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, True)
-                    out[3 * q] = _u8_unit(l0 * a00 + l1 * a10 + l2 * a20)
-                    out[3 * q + 1] = _u8_unit(l0 * a01 + l1 * a11 + l2 * a21)
-                    out[3 * q + 2] = _u8_unit(l0 * a02 + l1 * a12 + l2 * a22)
-                elif seen:
-                    break  # past the span: the triangle is convex
-                e0 -= s0
-                e1 -= s1
-                e2 -= s2
-            f0 += u0
-            f1 += u1
-            f2 += u2
-        return
-    for j in range(j0, j1):
-        e0, e1, e2 = f0, f1, f2
-        seen = False
-        for i in range(i0, i1):
-            if (e0 | e1 | e2) >= 0:
-                seen = True
-                w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
-                if zz >= 0.0 and zz <= 1.0:
-                    q = np.uint64(j * width + i)
-                    ft[q] = t
-                    fz[q] = zz
-                    l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
-                    out[3 * q] = to_u8(l0 * a00 + l1 * a10 + l2 * a20)
-                    out[3 * q + 1] = to_u8(l0 * a01 + l1 * a11 + l2 * a21)
-                    out[3 * q + 2] = to_u8(l0 * a02 + l1 * a12 + l2 * a22)
-            elif seen:
-                break
-            e0 -= s0
-            e1 -= s1
-            e2 -= s2
-        f0 += u0
-        f1 += u1
-        f2 += u2
+        _span_rows(False, True, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, True, A, ft, fz, out)
+    else:
+        _span_rows(False, False, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, perspective, A, ft, fz, out)
 
 
 #: Boxes of at least this many pixels take :func:`_depth_colour_rows` (its
@@ -441,70 +464,19 @@ def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1
                        ft, fz, out):
     """:func:`_paint_rows` with the depth test (code 0..3, ``less``): the
     same two per-triangle facts leave out the depth-range test and the
-    colour clamp, the same bytes."""
+    colour clamp, the same bytes; the 24-bit depth buffer (code 1) has a
+    loop of its own."""
     s0, s1, s2 = dy0 * 256, dy1 * 256, dy2 * 256
     u0, u1, u2 = dx0 * 256, dx1 * 256, dx2 * 256
-    zsafe = min(z0, z1, z2) > 1e-9 and max(z0, z1, z2) < 1.0 - 1e-9
-    unit = min(a00, a01, a02, a10, a11, a12, a20, a21, a22) >= 0.0 and \
-        max(a00, a01, a02, a10, a11, a12, a20, a21, a22) <= 1.0
-    if zsafe and unit and code == 1 and perspective:  # the 24-bit depth buffer, its own loop
-        for j in range(j0, j1):
-            e0, e1, e2 = f0, f1, f2
-            seen = False
-            qb = j * width
-            for i in range(i0, i1):
-                if (e0 | e1 | e2) >= 0:
-                    seen = True
-                    w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
-                    q = np.uint64(qb + i)
-                    zs = np.rint(zz * 16777215.0)  # _quantize(zz, 1)
-                    if zs < fz[q]:
-                        ft[q] = t
-                        fz[q] = zs
-                        l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, True)
-                        out[3 * q] = _u8_unit(l0 * a00 + l1 * a10 + l2 * a20)
-                        out[3 * q + 1] = _u8_unit(l0 * a01 + l1 * a11 + l2 * a21)
-                        out[3 * q + 2] = _u8_unit(l0 * a02 + l1 * a12 + l2 * a22)
-                elif seen:
-                    break
-                e0 -= s0
-                e1 -= s1
-                e2 -= s2
-            f0 += u0
-            f1 += u1
-            f2 += u2
-        return
-    fast = zsafe and unit
-    for j in range(j0, j1):
-        e0, e1, e2 = f0, f1, f2
-        seen = False
-        qb = j * width
-        for i in range(i0, i1):
-            if (e0 | e1 | e2) >= 0:
-                seen = True
-                w0, w1, w2, zz = _weights(e0, e1, e2, c0, c1, c2, r, z0, z1, z2)
-                if fast or (zz >= 0.0 and zz <= 1.0):
-                    q = np.uint64(qb + i)
-                    zs = _quantize(zz, code)
-                    if zs < fz[q]:
-                        ft[q] = t
-                        fz[q] = zs
-                        l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
-                        v0 = l0 * a00 + l1 * a10 + l2 * a20
-                        v1 = l0 * a01 + l1 * a11 + l2 * a21
-                        v2 = l0 * a02 + l1 * a12 + l2 * a22
-                        if fast:
-                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = _u8_unit(v0), _u8_unit(v1), _u8_unit(v2)
-                        else:
-                            out[3 * q], out[3 * q + 1], out[3 * q + 2] = to_u8(v0), to_u8(v1), to_u8(v2)
-            elif seen:
-                break
-            e0 -= s0
-            e1 -= s1
-            e2 -= s2
-        f0 += u0
-        f1 += u1
-        f2 += u2
+    zsafe, unit = _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22)
+    E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
+    A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
+    if zsafe and unit and code == 1 and perspective:
+        _span_rows(True, True, True, t, i0, i1, j0, j1, width, 1, E, C, Z, W, True, A, ft, fz, out)
+    elif zsafe and unit:
+        _span_rows(True, True, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
+    else:
+        _span_rows(True, False, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
