@@ -456,6 +456,17 @@ def raster_setup(x0, y0, x1, y1, x2, y2, sx0, sy0, sx1, sy1, S, box, rs, o):
         rs[o] = r if a2 > 0 else -r
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _direct_row(n, kept, use_kept, dst, tris, source, src0):
+    """Direct triangle n's mesh triangle t (``kept[n]`` when ``use_kept``), its
+    output row o = dst[n] (whose source src0 + t is written here) and its
+    vertex ids, all unsigned (no negative-index wraparound per access)."""
+    t = np.uint64(kept[n]) if use_kept else np.uint64(n)
+    o = np.uint64(dst[n])
+    source[o] = src0 + np.int64(t)
+    return t, o, np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def fill_direct(win, snap, attrs, tris, kept, cls, dst, src0, xy, z, inv_w, source, attrs_o,
                 sx0, sy0, sx1, sy1, S, box, rs):
@@ -472,10 +483,7 @@ def fill_direct(win, snap, attrs, tris, kept, cls, dst, src0, xy, z, inv_w, sour
     for n in numba.prange(cls.shape[0]):
         if cls[n] != 1:
             continue
-        t = np.uint64(kept[n]) if use_kept else np.uint64(n)
-        o = np.uint64(dst[n])
-        source[o] = src0 + np.int64(t)
-        va, vb, vc = np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
+        t, o, va, vb, vc = _direct_row(n, kept, use_kept, dst, tris, source, src0)
         for c in range(3):
             v = va if c == 0 else (vb if c == 1 else vc)
             xy[o, c, 0] = win[v, 0]
@@ -505,10 +513,7 @@ def fill_indexed(snap, tris, kept, cls, dst, src0, vid, source, sx0, sy0, sx1, s
     for n in numba.prange(cls.shape[0]):
         if cls[n] != 1:
             continue
-        t = np.uint64(kept[n]) if use_kept else np.uint64(n)
-        o = np.uint64(dst[n])
-        source[o] = src0 + np.int64(t)
-        va, vb, vc = np.uint64(tris[t, 0]), np.uint64(tris[t, 1]), np.uint64(tris[t, 2])
+        t, o, va, vb, vc = _direct_row(n, kept, use_kept, dst, tris, source, src0)
         vid[o, 0], vid[o, 1], vid[o, 2] = np.int32(va), np.int32(vb), np.int32(vc)
         snap_box(snap[va, 0], snap[va, 1], snap[vb, 0], snap[vb, 1], snap[vc, 0], snap[vc, 1],
                  sx0, sy0, sx1, sy1, S, box, np.int64(o))
