@@ -14,6 +14,11 @@ group                                scene
 ``render-terrain-1M-Nt``              height field 708 x 708 (999,698 triangles), Gouraud, culled
 ==================================== ========================================================
 
+``render-paired-Nt`` holds the target in paired rounds
+(``conftest.paired_rounds``): for every scene and non-reference raster
+variant, a frame of ours and a frame of llvmpipe's in turn, the per-round
+ratios (llvmpipe time / ours) in ``extra_info``.
+
 N is the thread count, 1 or 2: llvmpipe's ``LP_NUM_THREADS`` (one child
 process per count, as the variable is read when the context is created).
 Our pipeline's rows (``benchmarks/bench_render.py``) join the same groups,
@@ -41,6 +46,8 @@ import statistics
 
 import pytest
 
+from bench_render import RASTERS, bench_scene
+from conftest import paired_rounds
 from workbench.experiment import peers_gl3d as g
 
 SCENES = list(g.BENCH_SCENES)
@@ -106,3 +113,38 @@ def test_llvmpipe_ipc_round_trip(benchmark, servers, lp_threads):
     server = servers(lp_threads)
     benchmark.group = "render-llvmpipe-ipc"
     benchmark.pedantic(server.noop, rounds=200, warmup_rounds=5)
+
+
+#: (raster variant, threads): OpenCL (PoCL runs on every core) in the 2-thread group only
+PAIRED = [pytest.param(v, n, id=f"{v.id}-{n}t") for v in RASTERS for n in ([2] if v.backend == "opencl" else [1, 2])]
+
+
+@pytest.mark.parametrize("raster, threads", PAIRED)
+@pytest.mark.parametrize("scene", SCENES)
+def test_paired_frame(benchmark, servers, scene, raster, threads):
+    """The issue's target side by side (``paired_rounds``): one frame of our
+    pipeline (as ``bench_render.py``'s rows, Numba on ``threads`` threads),
+    then one of llvmpipe with ``LP_NUM_THREADS = threads``, in turn; the
+    per-round ratios (llvmpipe time / ours) are in ``extra_info``."""
+    import numba
+
+    from workbench.render3d.pipeline import Renderer
+
+    if not raster.available:
+        pytest.skip(raster.unavailable_reason)
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip(f"Numba has {numba.config.NUMBA_NUM_THREADS} thread(s)")
+    server = servers(threads)
+    server.load(_mesh(scene))
+    server.frame()
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        r = Renderer(bench_scene(scene), {"raster": raster.id.split("/", 1)[1]}, linear=False)
+        r.render()
+        benchmark.group = f"render-paired-{threads}t"
+        benchmark.extra_info.update(scene=scene, threads=threads, lp_num_threads=threads, variant=raster.id,
+                                    row=f"{raster.id}-vs-llvmpipe")
+        paired_rounds(benchmark, r.render, server.frame, rounds=_rounds(scene) + 2, warmup=1)
+    finally:
+        numba.set_num_threads(before)

@@ -23,6 +23,11 @@ Groups (``--benchmark-group-by=group``):
                                      derivatives, and ``-implicit``: texture() with GL's)
 ``texture-<set>-small-1t``           the small size, one thread: the readable references
                                      first, then the rest as above
+``texture-paired-<N>t``              the targets in paired rounds (``conftest.paired_rounds``):
+                                     every non-reference bilinear variant against cv2.remap
+                                     INTER_LINEAR, every trilinear one against llvmpipe
+                                     GL_LINEAR_MIPMAP_LINEAR (textureGrad), uint8, each set;
+                                     the per-round ratios in ``extra_info``
 ==================================== =========================================================
 
 Threads: our Numba variants run with ``numba.set_num_threads(N)`` (a kernel
@@ -62,7 +67,7 @@ import pytest
 
 from workbench import workloads_texture as wt
 
-from conftest import has_module, variants_of
+from conftest import has_module, paired_rounds, variants_of
 
 SETS = list(wt.SETS)
 THREADS = [1, 2]
@@ -256,3 +261,63 @@ def test_llvmpipe(benchmark, gl_servers, name, size, threads, gl_filter, derivat
                                 child_median_ms=1e3 * statistics.median(child),
                                 cpu_per_frame_ms=1e3 * statistics.median(cpu), ipc_round_trip_ms=1e3 * ipc,
                                 row=f"llvmpipe-{gl_filter}" + ("-implicit" if derivatives == "implicit" else ""))
+
+
+#: The issue's targets as pairs: our algorithm -> its peer row (docs/benchmarks.md, "Paired rounds")
+PAIRS = {"bilinear": ("cv2", "linear"), "trilinear": ("llvmpipe", "linear_mipmap_linear")}
+
+
+def _paired_params():
+    out = []
+    for p in variants_of("texture", sizes=("full",)):
+        v = p.values[0]
+        if v.algorithm not in PAIRS or v.backend == "reference":
+            continue
+        for threads in ([2] if v.backend == "opencl" else THREADS):
+            out.append(pytest.param(v, threads, id=f"{v.id}-vs-{'-'.join(PAIRS[v.algorithm])}-{threads}t",
+                                    marks=p.marks))
+    return out
+
+
+@pytest.mark.parametrize("variant, threads", _paired_params())
+@pytest.mark.parametrize("name", SETS)
+def test_paired(benchmark, request, set_threads, name, variant, threads):
+    """The targets side by side (``paired_rounds``): our uint8 bilinear against
+    cv2.remap INTER_LINEAR, our uint8 trilinear against llvmpipe's
+    GL_LINEAR_MIPMAP_LINEAR with our derivatives (textureGrad), a round of
+    each in turn; the per-round ratios are in ``extra_info``."""
+    from workbench.stages.texture import sample
+
+    set_threads(threads)
+    impl = variant.implementation()
+    tex, cs = texture(), coords(name, "full")
+    tiny = wt.coordinate_set(name, 2)
+    sample(impl, tex, tiny.s, tiny.t, tiny.derivs, tiny.wrap, np.uint8)
+
+    def ours():
+        return sample(impl, tex, cs.s, cs.t, cs.derivs, cs.wrap, np.uint8)
+
+    peer_name, peer_row = PAIRS[variant.algorithm]
+    if peer_name == "cv2":
+        cv2 = pytest.importorskip("cv2")
+        src = tex.levels[0]
+        mx, my, border = maps(name, "full")
+        bmode = getattr(cv2, border)
+
+        def peer():
+            return cv2.remap(src, mx, my, cv2.INTER_LINEAR, borderMode=bmode)
+    else:
+        srv = request.getfixturevalue("gl_servers")(threads, name, "full")  # skips without llvmpipe
+        srv.frame(peer_row, "grad")
+
+        def peer():
+            return srv.frame(peer_row, "grad")
+
+    ours(), peer()
+    t0 = time.perf_counter()
+    ours(), peer()
+    rounds = int(min(21, max(7, 1.2 / max(time.perf_counter() - t0, 1e-6))))  # about 1.2 s of pairs
+    benchmark.group = f"texture-paired-{threads}t"
+    benchmark.extra_info.update(set=name, threads=threads, variant=variant.id, peer=f"{peer_name}-{peer_row}",
+                                samples=cs.n, row=f"{variant.id}-vs-{peer_name}-{peer_row}")
+    paired_rounds(benchmark, ours, peer, rounds=rounds, warmup=1)

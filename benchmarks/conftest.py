@@ -114,6 +114,45 @@ def opencl_costs(benchmark, variant, tiny_call, kernels_of=lambda impl: impl.ker
                                 pocl_threads=os.environ.get("POCL_MAX_PTHREAD_COUNT"))
 
 
+def paired_rounds(benchmark, ours, peer, rounds: int, warmup: int = 1) -> dict:
+    """Time ``ours()`` and ``peer()`` alternately, one pair per round (the
+    order swapped every round, ABBA, so neither side always runs first),
+    under ``benchmark.pedantic`` (the row's own statistics are of the pair).
+    On a shared, noisy machine two rows timed one after the other can meet
+    different load; a pair meets the same, so the ratio of each round,
+    ``peer / ours`` (above 1: ours is faster), is the side-by-side figure.
+    Stores and returns ``ours_median_ms``, ``peer_median_ms``,
+    ``ratio_of_medians``, ``paired_ratio_median`` (the median of the
+    per-round ratios), ``paired_ratio_min`` / ``_max`` and ``rounds_won``
+    (the fraction of rounds with a ratio of at least 1).  ``rounds`` >= 1;
+    the warm-up pairs are not counted."""
+    import statistics
+    import time
+
+    times: dict[str, list[float]] = {"ours": [], "peer": []}
+    state = {"round": 0}
+
+    def pair():
+        order = [("ours", ours), ("peer", peer)]
+        if state["round"] % 2:
+            order.reverse()
+        state["round"] += 1
+        for side, fn in order:
+            t0 = time.perf_counter()
+            fn()
+            times[side].append(time.perf_counter() - t0)
+
+    benchmark.pedantic(pair, rounds=rounds, warmup_rounds=warmup)
+    ours_t, peer_t = times["ours"][warmup:], times["peer"][warmup:]
+    ratios = [p / max(o, 1e-12) for o, p in zip(ours_t, peer_t)]
+    stats = dict(ours_median_ms=1e3 * statistics.median(ours_t), peer_median_ms=1e3 * statistics.median(peer_t),
+                 paired_ratio_median=statistics.median(ratios), paired_ratio_min=min(ratios),
+                 paired_ratio_max=max(ratios), rounds_won=sum(r >= 1.0 for r in ratios) / len(ratios))
+    stats["ratio_of_medians"] = stats["peer_median_ms"] / stats["ours_median_ms"]
+    benchmark.extra_info.update(stats)
+    return stats
+
+
 def variants_of(stage: str, sizes=("small", "full")):
     """``pytest.param((variant, size))`` for every variant of ``stage`` and size;
     unavailable variants are skipped with their reason, references run at
