@@ -42,7 +42,10 @@ batches:
   one colour per visible pixel.  The bytes equal the unfused chain's
   (interpolate_visible_image, or interpolate_pixels_edges +
   split_renormalise + the lighting kernel + the conversion), tested in
-  tests/test_render3d_fastpaths.py.  The renderer may pass the setup
+  tests/test_render3d_fastpaths.py; Phong's up to the last bit of the
+  normal and view vector (:func:`_shade_rows`): a byte may differ by one
+  level where a colour lies within an ulp of a rounding boundary (none on
+  the benchmark sphere).  The renderer may pass the setup
   (snapped vertices, boxes, 1 / 2A) it computed while writing the batch.
   An indexed batch (``indexed_batches``: the renderer's
   ``IndexedWindowTriangles``, vertex ids into per-vertex window
@@ -709,15 +712,22 @@ def _shade_tile(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
 def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const, colour8,
                 material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun, bi, bf, out, vid):
     """:func:`_shade_tile` for Phong shading (``lit``), one row at a time in
-    passes over the row's lit pixels (the same bits): a scalar pass writes
+    passes over the row's lit pixels: a scalar pass writes
     the background and constant colours and lists the other pixels (``bi``
     (4, W) int64 scratch: pixel, column, triangle, material), a pass
     interpolates the eye position and normal and renormalises the normal
-    (selects, not branches: independent from pixel to pixel, so the
-    divisions and square roots of consecutive pixels overlap), then the
+    (independent from pixel to pixel, so the divisions and square roots of
+    consecutive pixels overlap; the rare vanished normal takes a branch to
+    its fallback, the eye direction, else +z), then the
     lighting: ``sun_lighting``'s passes when ``power_n`` >= 0 (one distant
-    light, see ``one_sun``; ``sun`` its parameters), else ``light_point``
-    per pixel.  ``bf`` (13, W) float64 scratch.  ``vid`` not empty: an
+    light, see ``one_sun``; ``sun`` its parameters; with ``unit``: the
+    normal is not normalised again, the view vector takes one reciprocal), else
+    ``light_point`` per pixel.  The normal is normalised by one reciprocal
+    and three products (split_renormalise divides three times), so the
+    normal and view vector may differ from the unfused chain's in the last
+    bit: the divisions and square roots saved were 8% of the icosphere's
+    Phong frame (39.8 -> 36.8 ms, one thread), the bytes on the benchmark
+    sphere are the same.  ``bf`` (13, W) float64 scratch.  ``vid`` not empty: an
     indexed batch (``inv_w`` the (V, 4) window coordinates, ``attrs`` (V, 1,
     K): :func:`_draw_tile`)."""
     indexed = vid.shape[0] > 0
@@ -758,17 +768,15 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
             l0, l1, l2 = _lambda(b0, b1, b2, inv_w[R0, W0], inv_w[R1, W1], inv_w[R2, W2], perspective)
             ex, ey, ez = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, a, l0, l1, l2)
             x, y, zn = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, e, l0, l1, l2)
-            nrm = np.sqrt(x * x + y * y + zn * zn)  # a vanished normal faces the eye, else +z
-            ok = nrm > 0.0
-            x2e, y2e, z2e = -ex, -ey, -ez
-            nrm2 = np.sqrt(x2e * x2e + y2e * y2e + z2e * z2e)
-            ok2 = nrm2 > 0.0
-            x = x if ok else (x2e if ok2 else 0.0)
-            y = y if ok else (y2e if ok2 else 0.0)
-            zn = zn if ok else (z2e if ok2 else 1.0)
-            nrm = nrm if ok else (nrm2 if ok2 else 1.0)
+            nrm = np.sqrt(x * x + y * y + zn * zn)
+            if not nrm > 0.0:  # a vanished normal faces the eye, else +z (rare: a branch)
+                x, y, zn = -ex, -ey, -ez
+                nrm = np.sqrt(x * x + y * y + zn * zn)
+                if not nrm > 0.0:
+                    x, y, zn, nrm = 0.0, 0.0, 1.0, 1.0
             fex[p], fey[p], fez[p] = ex, ey, ez
-            fnx[p], fny[p], fnz[p] = x / nrm, y / nrm, zn / nrm
+            inv = 1.0 / nrm
+            fnx[p], fny[p], fnz[p] = x * inv, y * inv, zn * inv
         if power_n < 0:  # any other lighting: light_point per pixel
             for p in range(n):
                 q = pq[p]
@@ -783,7 +791,7 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
             pm[p] = material[source[pt[p]]]
         c = bf[10:13]
         sun_lighting(fex, fey, fez, fnx, fny, fnz, pm, n, m_ambient, m_diffuse, m_specular, m_emissive, power_n, sun,
-                     bf[6:10], c)
+                     bf[6:10], c, True)
         for p in range(n):
             q = pq[p]
             out[3 * q], out[3 * q + 1], out[3 * q + 2] = to_u8(c[0, p]), to_u8(c[1, p]), to_u8(c[2, p])

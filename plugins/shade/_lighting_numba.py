@@ -207,7 +207,7 @@ def light_point(px, py, pz, nx, ny, nz, m, m_ambient, m_diffuse, m_specular, m_e
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def sun_lighting(gx, gy, gz, fnx, fny, fnz, mat, n, m_ambient, m_diffuse, m_specular, m_emissive, power_n, sun,
-                 scratch, c):
+                 scratch, c, unit=False):
     """:func:`light_point` for rows 0..n-1 (eye-space points g, normals n of
     any non-zero length, material index ``mat``) under one distant light,
     Phong's r.v, no toon bands and every material's shininess the integer
@@ -217,20 +217,28 @@ def sun_lighting(gx, gy, gz, fnx, fny, fnz, mat, n, m_ambient, m_diffuse, m_spec
     (an unselected branch's value is computed and dropped), so consecutive
     rows' square roots and divisions overlap (and LLVM may vectorise them);
     the power by squaring takes one pass per squaring.  ``scratch``
-    (4, >= n) float64."""
+    (4, >= n) float64.  ``unit`` (the fused Phong raster's call): the normals
+    are unit already and are not normalised again, and the view vector is
+    ``p * (-1 / |p|)`` (one division instead of three): the same up to the
+    last bit, not the same bits."""
     lx, ly, lz = sun[0], sun[1], sun[2]
     fln, fsb, fpw, fok = scratch[0], scratch[1], scratch[2], scratch[3]
     for p in range(n):  # up to the specular base s = max(r.v, 0)
         nx, ny, nz = fnx[p], fny[p], fnz[p]
-        nn = math.sqrt((nx * nx + ny * ny) + nz * nz)
-        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        if not unit:
+            nn = math.sqrt((nx * nx + ny * ny) + nz * nz)
+            nx, ny, nz = nx / nn, ny / nn, nz / nn
         px, py, pz = gx[p], gy[p], gz[p]
         ln = (lx * nx + ly * ny) + lz * nz
         de = math.sqrt((px * px + py * py) + pz * pz)
         has_v = de > 0.0
-        vx = -px / de if has_v else 0.0
-        vy = -py / de if has_v else 0.0
-        vz = -pz / de if has_v else 0.0
+        if unit:
+            ide = -1.0 / de if has_v else 0.0
+            vx, vy, vz = px * ide, py * ide, pz * ide
+        else:
+            vx = -px / de if has_v else 0.0
+            vy = -py / de if has_v else 0.0
+            vz = -pz / de if has_v else 0.0
         two_ln = 2.0 * ln
         rx, ry, rz = two_ln * nx - lx, two_ln * ny - ly, two_ln * nz - lz
         fln[p] = ln
