@@ -190,3 +190,57 @@ def test_pairs_layout_not_built_where_it_does_not_apply():
     assert np.array_equal(grid[:, :8], tex.levels[0].view(np.uint32).reshape(4, 8))
     assert np.array_equal(grid[:, 8], grid[:, 0])
     assert K.prepare_pairs(tex)[0] is words  # cached
+
+
+# -- the 16-bit fixed-point RGBA8 blend (uint8 output) -------------------------------------------------
+
+def _fixed(Q8, A, Bw):
+    """``_blend_fixed_block`` on the whole batch (vector groups of 8, then the scalar remainder)."""
+    n = A.shape[0]
+    out = np.zeros(4 * n, np.uint8)
+    K._blend_fixed_block(Q8, A, Bw, n, np.zeros(n, np.int16), np.zeros(n, np.int16), out)
+    return out.reshape(n, 4)
+
+
+def _exact(Q8, A, Bw):
+    """floor(v + 1/2) of the exact float64 bilinear blend of the pairs in Q8."""
+    n = A.shape[0]
+    c = Q8[:, : 8 * n].reshape(2, n, 8).astype(np.float64)
+    a, b = A.astype(np.float64)[:, None], Bw.astype(np.float64)[:, None]
+    v = (c[0, :, :4] * (1 - a) + c[0, :, 4:] * a) * (1 - b) + (c[1, :, :4] * (1 - a) + c[1, :, 4:] * a) * b
+    return np.floor(v + 0.5)
+
+
+@given(st.integers(1, 3 * B), st.integers(0, 2 ** 32 - 1))
+def test_fixed_point_blend_within_one_level_and_vector_equals_scalar(n, seed):
+    """Random texels and weights: within one level of the correctly rounded exact
+    blend everywhere, equal to it on all but a few channels in a hundred; the
+    vector groups give the scalar code's bits (every n, so every remainder)."""
+    rng = np.random.default_rng(seed)
+    Q8 = rng.integers(0, 256, (2, 8 * n), dtype=np.uint8)
+    A, Bw = rng.random(n, dtype=np.float32), rng.random(n, dtype=np.float32)
+    got, want = _fixed(Q8, A, Bw), _exact(Q8, A, Bw)
+    assert np.abs(got - want).max() <= 1
+    assert (got != want).mean() <= 0.02 or n < 64
+    # the same samples one at a time: the scalar remainder alone
+    one = np.concatenate([_fixed(Q8[:, 8 * k: 8 * k + 8], A[k: k + 1], Bw[k: k + 1]) for k in range(min(n, 40))])
+    assert np.array_equal(one, got[: min(n, 40)])
+
+
+def test_fixed_point_blend_exact_at_weights_0_and_1_and_equal_texels():
+    """a or b of 0 or 1 give the texels exactly (what the texel-pair path's clamp
+    trick relies on), equal texels give themselves whatever the weights, and a
+    constant texture samples constant."""
+    rng = np.random.default_rng(5)
+    n = 8 * 40 + 3
+    Q8 = rng.integers(0, 256, (2, 8 * n), dtype=np.uint8)
+    c = Q8.reshape(2, n, 8)
+    for a, b in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        A, Bw = np.full(n, a, np.float32), np.full(n, b, np.float32)
+        assert np.array_equal(_fixed(Q8, A, Bw), c[b, :, 4 * a: 4 * a + 4]), (a, b)
+    same = np.repeat(c[:1, :, :4], 2, axis=0)
+    same = np.concatenate([same, same], axis=2).reshape(2, 8 * n)  # every texel of a sample equal
+    A, Bw = rng.random(n, dtype=np.float32), rng.random(n, dtype=np.float32)
+    assert np.array_equal(_fixed(np.ascontiguousarray(same), A, Bw), c[0, :, :4])
+    for v in (0, 1, 127, 128, 254, 255):
+        assert (_fixed(np.full((2, 8 * n), v, np.uint8), A, Bw) == v).all()

@@ -32,7 +32,9 @@ trilinear, continuous in lambda, takes a per-sample lambda as ``0.5
 log2(rho^2)`` (no hypot).  Weights and blends are float32 (lerp form,
 which reproduces a constant texture exactly); RGBA8 texels are blended in
 texel units 0..255 (the channels extracted in int32 arithmetic, so the
-blend loop stays 32-bit wide) and scaled by 1/255 at the end.
+blend loop stays 32-bit wide) and scaled by 1/255 at the end; bilinear
+RGBA8 to uint8 blends in 16-bit fixed point instead (:func:`_blend8_fixed`,
+within 0.03 level of the exact blend before the final rounding).
 Agreement with the float64 reference: within 1e-5 for texel values in
 [-1, 1] (relative beyond), 1 level on uint8 output; point sampling is
 bit-identical.
@@ -81,6 +83,7 @@ import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from workbench.stages.texture import MAX_ANISOTROPY
@@ -143,6 +146,99 @@ def _load_pair(typingctx, words, i):
         ptr = builder.gep(arr.data, [idx])
         return builder.load(builder.bitcast(ptr, ir.IntType(64).as_pointer()), align=4)
     return types.int64(words, i), codegen
+
+
+# -- the RGBA8 bilinear blend in 16-bit fixed point ---------------------------------------------------
+#
+# Per channel, values are held in units of 1/64 level (texel c as 64 c) and the weights a, b in [0, 1]
+# as nw = -round(32768 a) in [-32768, 0] (int16).  One lerp is
+#     lerp64(c0, c1, nw) = 64 c0 - mulhs(128 (c1 - c0), nw),   mulhs(x, y) = (x y) >> 16 (floor),
+# i.e. 64 (c0 + a (c1 - c0)) rounded up to an integer; mulhs is one pmulhw on 32 lanes.  It is exact
+# where a = 0, where a = 1 (mulhs(128 d, -32768) = -64 d exactly) and where c0 = c1 (d = 0), so the
+# texel-pair path's clamp trick (a weight of 0 or 1 at an edge) gives the four-load path's bits.  The
+# rows' lerps h0, h1 are blended by y = h0 - mulhs(2 (h1 - h0), nw_b) (exact at b = 0 and 1 too), and the
+# byte is (y + 31) >> 6: floor(v + 1/2) with the two upward roundings' mean (one unit) taken back.
+# Error against the exact blend: the weights' rounding (2**-16) and under one unit per lerp, at most about
+# 0.03 level before the final rounding, so the uint8 output is within one level of the exact value (the
+# contract's tolerance) and equals the correctly rounded byte on about 99.6% of channels.  Every step is
+# an integer operation: the vector code, the scalar remainder and the OpenCL twin give the same bits.
+
+_I8, _I16, _I32T = ir.IntType(8), ir.IntType(16), ir.IntType(32)
+_V64B, _V32W, _V32D, _V8W, _V32B = (ir.VectorType(_I8, 64), ir.VectorType(_I16, 32), ir.VectorType(_I32T, 32),
+                                    ir.VectorType(_I16, 8), ir.VectorType(_I8, 32))
+_ROUND64 = 31  # the final rounding constant, see above
+
+
+def _shuffle_mask(idx):
+    return ir.Constant(ir.VectorType(_I32T, len(idx)), [ir.Constant(_I32T, int(x)) for x in idx])
+
+
+# Word j of a group of 8 samples (sample j // 4, channel j % 4) from the group's 64 pair bytes: its low
+# byte is byte 8 (j // 4) + j % 4 (the left texel) or that + 4 (the right), its high byte a zero (index 64,
+# the shuffle's all-zero second operand).
+_LEFT_WORDS = _shuffle_mask([64 if b % 2 else 8 * (b // 8) + (b // 2) % 4 for b in range(64)])
+_RIGHT_WORDS = _shuffle_mask([64 if b % 2 else 8 * (b // 8) + 4 + (b // 2) % 4 for b in range(64)])
+_SPREAD4 = _shuffle_mask([j // 4 for j in range(32)])  # a sample's weight to its four channel words
+
+
+def _array_arg(a, dtype) -> bool:
+    return isinstance(a, types.Array) and a.ndim == 1 and a.dtype == dtype
+
+
+@intrinsic
+def _blend8_fixed(typingctx, row0, row1, nwa, nwb, out, groups):
+    """The fixed-point bilinear RGBA8 blend (see above) of ``groups`` groups
+    of 8 samples as explicit vector code, 32 int16 lanes: ``row0``, ``row1``
+    the texel pairs of rows j0 and j1 (uint8, 8 bytes a sample: left texel,
+    right texel), ``nwa``, ``nwb`` the int16 weights, ``out`` the uint8
+    output (4 bytes a sample).  LLVM IR by hand because LLVM's vectoriser
+    does not narrow the scalar form to 16-bit lanes; here a group is one
+    64-byte load a row, byte shuffles, ``pmulhw`` (LLVM selects it from the
+    widened product's high half) and one 32-byte store: 28 instructions for
+    8 samples with AVX-512BW, against 41 for the float32 lerps.  Generic IR:
+    other targets get their own instructions, same bits.  No bounds checks:
+    the caller guarantees 8 ``groups`` samples in each array."""
+    if not (_array_arg(row0, types.uint8) and _array_arg(row1, types.uint8) and _array_arg(nwa, types.int16)
+            and _array_arg(nwb, types.int16) and _array_arg(out, types.uint8)
+            and isinstance(groups, types.Integer)):
+        return None
+    sig = types.none(row0, row1, nwa, nwb, out, groups)
+
+    def codegen(context, builder, signature, args):
+        r0, r1, wa_, wb_, o_ = (context.make_array(ty)(context, builder, v)
+                                for ty, v in zip(signature.args[:5], args[:5]))
+        count = context.cast(builder, args[5], signature.args[5], types.intp)
+
+        def words(v):
+            return ir.Constant(_V32W, [ir.Constant(_I16, v)] * 32)
+
+        def mulhs(x, y):  # (x y) >> 16 on 32 int16 lanes
+            p = builder.mul(builder.sext(x, _V32D), builder.sext(y, _V32D))
+            return builder.trunc(builder.lshr(p, ir.Constant(_V32D, [ir.Constant(_I32T, 16)] * 32)), _V32W)
+
+        def load(arr, index, vt):
+            ptr = builder.gep(arr.data, [index])
+            return builder.load(builder.bitcast(ptr, vt.as_pointer()), align=1)
+
+        zero = ir.Constant(_V64B, None)
+        with cgutils.for_range(builder, count) as loop:
+            g = loop.index
+            wa = builder.shuffle_vector(load(wa_, builder.mul(g, g.type(8)), _V8W), ir.Constant(_V8W, None), _SPREAD4)
+            wb = builder.shuffle_vector(load(wb_, builder.mul(g, g.type(8)), _V8W), ir.Constant(_V8W, None), _SPREAD4)
+            rows = []
+            for r in (r0, r1):
+                q = load(r, builder.mul(g, g.type(64)), _V64B)
+                c0 = builder.bitcast(builder.shuffle_vector(q, zero, _LEFT_WORDS), _V32W)
+                c1 = builder.bitcast(builder.shuffle_vector(q, zero, _RIGHT_WORDS), _V32W)
+                rows.append(builder.sub(builder.shl(c0, words(6)), mulhs(builder.shl(builder.sub(c1, c0), words(7)), wa)))
+            dh = builder.sub(rows[1], rows[0])
+            y = builder.sub(rows[0], mulhs(builder.add(dh, dh), wb))
+            byte = builder.trunc(builder.lshr(builder.add(y, words(_ROUND64)), words(6)), _V32B)
+            ptr = builder.gep(o_.data, [builder.mul(g, g.type(32))])
+            builder.store(byte, builder.bitcast(ptr, _V32B.as_pointer()), align=1)
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
 # -- helpers (inlined into every kernel) ----------------------------------------------------------
@@ -566,29 +662,60 @@ def _lerp_pairs(Q, k, c, a, b):
 
 
 @numba.njit(cache=True, nogil=True, fastmath={"contract"})
-def _blend_pairs_block(Q, A, Bw, n, u8out, scale, ob_i, ob_f):
-    """Blend one block (phase 3 of :func:`_bilinear_u8_chunk`), 16 lanes
-    (:func:`_wide`): uint8 ``floor(v + 1/2)`` packed into one word per
-    sample, or float32 ``scale v``.  Each lerp ``c0 + a (c1 - c0)`` is one
-    fused multiply-add (``contract``: one rounding instead of two, so closer
-    to the exact value; c0 exactly where a = 0, c1 where a = 1, as before);
-    the OpenCL twin contracts the same expressions (``FP_CONTRACT``)."""
+def _blend_pairs_block(Q, A, Bw, n, scale, ob_f):
+    """Blend one block to float32 (phase 3 of :func:`_bilinear_u8_chunk`),
+    16 lanes (:func:`_wide`): ``scale v``, v the float32 blend in texel
+    units.  Each lerp ``c0 + a (c1 - c0)`` is one fused multiply-add
+    (``contract``: one rounding instead of two; c0 exactly where a = 0, c1
+    where a = 1); the OpenCL twin contracts the same expressions
+    (``FP_CONTRACT``).  uint8 output takes :func:`_blend_fixed_block`."""
     _wide()
-    if u8out:
-        for k in range(n):
-            a = A[k]
-            b = Bw[k]
-            o = _I32(0)
-            for c in range(4):
-                v = _lerp_pairs(Q, k, c, a, b)
-                o = _I32(o | _I32(_I32(v + _HALF) << _I32(8 * c)))  # v in [0, 255]: floor(v + 1/2)
-            ob_i[k] = o
-    else:
-        for k in range(n):
-            a = A[k]
-            b = Bw[k]
-            for c in range(4):
-                ob_f[k, c] = scale * _lerp_pairs(Q, k, c, a, b)
+    for k in range(n):
+        a = A[k]
+        b = Bw[k]
+        for c in range(4):
+            ob_f[k, c] = scale * _lerp_pairs(Q, k, c, a, b)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mulhs(x, y):
+    """(x y) >> 16 in int32, as pmulhw (the fixed-point blend above)."""
+    return _I32(_I32(x * y) >> _I32(16))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lerp64(c0, c1, nw):
+    """64 (c0 + a (c1 - c0)) rounded up, nw = -round(32768 a) (the fixed-point blend above)."""
+    return _I32(_I32(c0 << _I32(6)) - _mulhs(_I32(_I32(c1 - c0) << _I32(7)), nw))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def fixed_weight(a):
+    """-round(32768 a) for a float32 weight a in [0, 1]: float32 product and sum, truncated (the OpenCL
+    twin's ``-(int)(a * 32768.0f + 0.5f)``)."""
+    return np.int16(-_I32(a * np.float32(32768.0) + _HALF))
+
+
+@numba.njit(cache=True, nogil=True)
+def _blend_fixed_block(Q8, A, Bw, n, NA, NB, ob8):
+    """Blend one block to uint8 in 16-bit fixed point (the section above):
+    the weights to int16 (``NA``, ``NB`` scratch), groups of 8 samples by
+    :func:`_blend8_fixed`, the last n mod 8 by the same arithmetic in
+    scalar code.  ``Q8`` (2, 8B) uint8: row j0's texel pairs, row j1's;
+    ``ob8`` the block's 4 n output bytes."""
+    _wide()
+    for k in range(n):
+        NA[k] = fixed_weight(A[k])
+        NB[k] = fixed_weight(Bw[k])
+    groups = n // 8
+    _blend8_fixed(Q8[0], Q8[1], NA, NB, ob8, groups)
+    for k in range(8 * groups, n):
+        wa, wb = _I32(NA[k]), _I32(NB[k])
+        for c in range(4):
+            h0 = _lerp64(_I32(Q8[0, 8 * k + c]), _I32(Q8[0, 8 * k + 4 + c]), wa)
+            h1 = _lerp64(_I32(Q8[1, 8 * k + c]), _I32(Q8[1, 8 * k + 4 + c]), wa)
+            y = _I32(h0 - _mulhs(_I32(_I32(h1 - h0) << _I32(1)), wb))
+            ob8[4 * k + c] = np.uint8(_I32(y + _I32(_ROUND64)) >> _I32(6))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -596,8 +723,9 @@ def _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, 
                        lo, hi):
     """Bilinear RGBA8 samples lo..hi-1, in blocks: (1) coordinates, weights and
     texel addresses, (2) the texel words (gathers) into a (2, 2B) block, row
-    j0's two texels then row j1's, (3) the float32 blend in texel units and
-    the store (:func:`_blend_pairs_block`).  Where the texel-pair layout
+    j0's two texels then row j1's, (3) the blend and the store (uint8:
+    :func:`_blend_fixed_block`, 16-bit fixed point; float32:
+    :func:`_blend_pairs_block`, float32 in texel units).  Where the texel-pair layout
     applies (``stride`` > 0: power-of-two sides, repeat or clamp, see
     :func:`prepare_pairs`) a block takes :func:`_pair_addresses32` and two
     64-bit loads per sample instead of four 32-bit ones; a block it refuses
@@ -613,6 +741,10 @@ def _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, 
     I = np.empty((4, B), np.int32)
     Q64 = np.empty((2, B), np.int64)
     Q = Q64.view(np.int32)
+    Q8 = Q64.view(np.uint8)
+    NA = np.empty(B, np.int16)
+    NB = np.empty(B, np.int16)
+    o8 = out_i.view(np.uint8)
     use_pairs = stride > 0 and mask_s >= 0 and mask_t >= 0 and ms <= 1 and mt <= 1
     nonfinite = 0
     for start in range(lo, hi, B):
@@ -633,7 +765,10 @@ def _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, 
                 Q[0, 2 * k + 1] = flat[np.uint32(I[1, k])]
                 Q[1, 2 * k] = flat[np.uint32(I[2, k])]
                 Q[1, 2 * k + 1] = flat[np.uint32(I[3, k])]
-        _blend_pairs_block(Q, A, Bw, n, u8out, scale, out_i[start:start + n], out_f[start:start + n])
+        if u8out:
+            _blend_fixed_block(Q8, A, Bw, n, NA, NB, o8[4 * start:4 * (start + n)])
+        else:
+            _blend_pairs_block(Q, A, Bw, n, scale, out_f[start:start + n])
     return nonfinite
 
 

@@ -4,10 +4,11 @@ RGBA8 textures take the hot path ``bilinear_u8_kernel``: positions,
 weights and texel addresses in float32 / int32 on power-of-two sides
 (exact there, see ``_addresses32``; float64 otherwise), a row's two texels
 one 64-bit load there (``prepare_pairs``, ``_pair_addresses32``; else a
-texel is one 32-bit load), 16-lane vectors (``_wide``), the four channels
-are blended in float32 in texel units
-(0..255, lerp form), the uint8 output is ``floor(v + 1/2)`` packed into
-one 32-bit store, and ``repeat`` on a power-of-two side is a bit mask.
+texel is one 32-bit load), 16-lane vectors (``_wide``); to uint8 the four
+channels are blended in 16-bit fixed point, 32 lanes (``_blend8_fixed``:
+within 0.03 level of the exact blend, then ``floor(v + 1/2)``, one 32-byte
+store per 8 samples), to float32 in float32 in texel units (0..255, lerp
+form); ``repeat`` on a power-of-two side is a bit mask.
 The kernel counts non-finite coordinates itself (``checks_finite``).
 Float textures go through the shared ``bilinear_kernel``.  Indices and
 weights come from the same float64 ``x = s n - 1/2`` as the reference,

@@ -16,7 +16,10 @@ the blend is the Numba twin's lerp form ``top = T00 + a (T10 - T00)``, ...,
 units with each lerp one fused multiply-add (then x float32(1/255), or
 rounded straight to uint8), float textures without fused multiply-add, as
 the Numba twin does, so the output is bit-identical to the Numba twin's
-(tested).
+(tested), except RGBA8 to uint8, which the Numba twin blends in 16-bit
+fixed point (``_kernels_numba._blend8_fixed``; PoCL compiled that
+arithmetic to 32-bit lanes, slower than these float32 lerps): within one
+level, on under 1% of channels.
 Tolerance against the float64 reference: the stage's ``TOLERANCE``
 (absolute) on float32 output for texel values of magnitude up to 1, one
 level on uint8 output.
