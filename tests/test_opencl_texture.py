@@ -281,6 +281,46 @@ def fixed_point_u8(variant, tex, dtype) -> bool:
     return variant.algorithm == "bilinear" and tex.levels[0].dtype == np.uint8 and np.dtype(dtype) == np.uint8
 
 
+@pytest.mark.parametrize("variant", [p for p in PARAMS if p.values[0].algorithm == "bilinear"])
+def test_staged_kernel_checks_each_block(variant):
+    """The staged RGBA8 kernel checks its own blocks (no host pass over s and t):
+    a block with a coordinate beyond 2^22 texels takes the double address path,
+    one beyond EXACT_FROM makes the host run the call again with the exactly
+    reducing build, the rest the float32 path; every sample as the Numba twin's
+    (float32 output bit-identical, uint8 within one level) and the reference's."""
+    import re
+
+    from workbench_plugins.texture import _opencl as O
+
+    cl_limit = re.search(r"#define EXACT_FROM_CL (\S+)", O.CL_FILE.read_text()).group(1)
+    assert float.fromhex(cl_limit) == O.EXACT_FROM  # the kernel's check and the host's choice agree
+    try:
+        twin = REG.get("texture/bilinear@numba").implementation()
+    except UnknownVariantError:
+        pytest.skip("no Numba twin")
+    ref = REG.get("texture/bilinear@reference").implementation()
+    impl = variant.implementation()
+    tex = TEXTURES[(8, 8, "u8")]
+    rng = np.random.default_rng(3)
+    P = 5 * O.STAGE + 17
+    for dt in (np.float32, np.float64):
+        base_s, base_t = rng.uniform(-2, 3, P).astype(dt), rng.uniform(-2, 3, P).astype(dt)
+        for bump in (None, 2.0 ** 23 / 8 + 0.3, 2.0 ** 30 / 8 + 0.7, -(2.0 ** 40)):
+            s, t = base_s.copy(), base_t.copy()
+            if bump is not None:
+                s[O.STAGE + 5] = dt(bump)          # block 1 only
+                t[3 * O.STAGE + 1] = dt(-bump)     # block 3 only
+            for wrap in (("repeat", "repeat"), ("clamp_to_edge", "repeat"), ("mirrored_repeat", "clamp_to_edge")):
+                a = sample(impl, tex, s, t, wrap=wrap, dtype=np.float32)
+                b = sample(twin, tex, s, t, wrap=wrap, dtype=np.float32)
+                c = sample(ref, tex, s, t, wrap=wrap, dtype=np.float32)
+                assert np.array_equal(a.view(np.int32), b.view(np.int32)), (dt, bump, wrap)
+                assert np.abs(a - c).max() <= TOLERANCE, (dt, bump, wrap)
+                a8 = sample(impl, tex, s, t, wrap=wrap, dtype=np.uint8).astype(int)
+                b8 = sample(twin, tex, s, t, wrap=wrap, dtype=np.uint8).astype(int)
+                assert np.abs(a8 - b8).max() <= 1 and np.abs(a8 - to_u8(c)).max() <= 1, (dt, bump, wrap)
+
+
 @pytest.mark.parametrize("variant", PARAMS)
 def test_bit_identical_to_numba_twin(variant):
     """Point and bilinear restate the Numba twins' arithmetic (float64 coordinates,

@@ -26,12 +26,20 @@ Per-call data
 Kernels: ``sample.cl``, built once per process and device (and cached on
 disk, :func:`workbench.opencl.program`); a second build of the same source
 with ``-DEXACT_REDUCTION`` is used, built on first need, when some
-``|s w|`` or ``|t h|`` reaches :data:`EXACT_FROM` (checked with min / max
-of s and t, about 1 ms per million float32 coordinates): its kernels reduce
-huge texel coordinates exactly before the 32-bit index arithmetic.  RGBA8
-bilinear sampling (and trilinear sampling whose shared lambda selects
-level 0) runs the staged kernel ``bilinear_rgba8_*`` with :data:`STAGE`
-samples per work item.
+``|s w|`` or ``|t h|`` reaches :data:`EXACT_FROM`: its kernels reduce
+huge texel coordinates exactly before the 32-bit index arithmetic.  The
+extents of s and t that choose it (and the float32 address path, and show
+a NaN or an infinity) come from the device's ``extents_*`` kernel, one
+pass over both arrays (:func:`_extents`; NumPy's min / max below
+:data:`_DEVICE_FROM` samples).  RGBA8 bilinear sampling (and trilinear
+sampling whose shared lambda selects level 0) runs the staged kernel
+``bilinear_rgba8_*`` with :data:`STAGE` samples per work item; called by
+the bilinear sampler, it checks each block itself instead (``check``,
+BLOCK_CHECK in sample.cl: finiteness, the float32 path per block, a flag
+for coordinates beyond EXACT_FROM upon which the call runs again with host
+extents and the exact build), which saves the host's pass over s and t:
+the magnify set's call 11.3-12.0 -> 9.4-10.1 ms (one PoCL thread, CPU
+time, alternating processes).
 
 ``s``, ``t`` and ``out`` are wrapped, not copied (``USE_HOST_PTR``, see
 :func:`workbench.opencl.wrap_host`): on PoCL's CPU device the kernel reads
@@ -69,7 +77,6 @@ zero derivatives are ordinary input (lambda = -inf magnifies).
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
 import weakref
@@ -235,7 +242,7 @@ def _suffix(dtype) -> str:
 
 #: |s w| or |t h| from which the exactly reducing build of ``sample.cl`` is used
 #: (the fast kernels' 32-bit indices need |x| < 2^30; a margin for x = s w - 1/2).
-EXACT_FROM = 2.0 ** 29
+EXACT_FROM = 2.0 ** 29  # EXACT_FROM_CL in sample.cl (the staged kernel's own check): keep them equal
 #: Samples per work item of the staged RGBA8 bilinear kernel (``STAGE`` in sample.cl).
 STAGE = 256
 #: Samples per work item of the staged RGBA8-to-uint8 trilinear kernel (``TSTAGE`` in sample.cl).
@@ -251,23 +258,33 @@ def _extent(c: np.ndarray) -> float:
     return max(-float(c.min()), float(c.max()))
 
 
-_POOL: list = []  # the extents' thread pool, made on first use
-_PARALLEL_FROM = 1 << 20  # samples: below this the extents are computed in this thread
+_DEVICE_FROM = 1 << 18  # samples: from here the extents are computed by the device (extents_* in sample.cl)
+EXTENT_CHUNK = 1 << 16  # coordinates per work item of the extents kernel
 
 
-def _extents(s: np.ndarray, t: np.ndarray) -> tuple[float, float]:
-    """(max |s|, max |t|): :func:`_extent` of each, the two arrays' four
-    reductions split over two threads for large arrays (NumPy releases the
-    GIL in a reduction; 2.6 -> 1.7 ms for 2 x 4M float32 here, where the
-    kernel itself takes about 6 ms)."""
-    if s.shape[0] < _PARALLEL_FROM or (os.cpu_count() or 1) < 2:
+def _extents(kernels, s: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    """(max |s|, max |t|), NaN where s or t holds a NaN: for large arrays by the
+    device's ``extents_*`` kernel (one pass over both arrays on every core: 4M
+    float32 pairs 1.7 -> 0.6 ms on this 2-core machine, where NumPy's four
+    reductions, even split over two threads, took a quarter of the bilinear
+    magnify call), else :func:`_extent` of each (NumPy)."""
+    P = s.shape[0]
+    if P < _DEVICE_FROM or s.dtype != t.dtype or s.dtype not in (np.float32, np.float64) \
+            or not (s.flags.c_contiguous and t.flags.c_contiguous):
         return _extent(s), _extent(t)
-    if not _POOL:
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOL.append(ThreadPoolExecutor(max_workers=2, thread_name_prefix="workbench-extents"))
-    fs, ft = _POOL[0].submit(_extent, s), _POOL[0].submit(_extent, t)
-    return fs.result(), ft.result()
+    groups = -(-P // EXTENT_CHUNK)
+    bits = np.uint32 if s.dtype == np.float32 else np.uint64
+    part = np.empty(2 * groups, bits)
+    ctx, queue = kernels.context, kernels.queue
+    pb = ocl.wrap_host(ctx, part)
+    ocl.run(getattr(kernels, f"extents_{_suffix(s.dtype)}"), queue, groups,
+            ocl.wrap_host(ctx, s, writable=False), ocl.wrap_host(ctx, t, writable=False), np.int64(P),
+            np.int64(EXTENT_CHUNK), pb, local=1)
+    ocl.sync_host(queue, pb, part)
+    top = part.reshape(groups, 2).max(axis=0).view(s.dtype)  # the bits of max |s|, max |t|; a NaN above inf
+    if np.isnan(top).any():
+        return math.nan, math.nan
+    return float(top[0]), float(top[1])
 
 
 #: |s w| and |t h| below this (with float32 coordinates, power-of-two sides, repeat or clamp):
@@ -313,12 +330,28 @@ class Sampler:
         holds a NaN or an infinity (their extents, computed anyway, show it) or
         per-sample derivatives do (the trilinear RGBA8 kernel's flag, else a scan
         first), so that the boundary names the argument."""
-        rs, rt = _extents(s, t)  # max |s|, max |t| (two reductions each, no temporary); NaN shows
-        if not (math.isfinite(rs) and math.isfinite(rt)):
-            return True
-        exact = rs * texture.width >= EXACT_FROM or rt * texture.height >= EXACT_FROM
-        k = self.exact_kernels if exact else self.kernels
-        k._current()  # build / load the program before the timing starts
+        return self._sample(texture, s, t, derivs, wrap, out, host_extents=False)
+
+    def _sample(self, texture: Texture, s, t, derivs, wrap, out, host_extents: bool) -> bool:
+        """:meth:`sample`; ``host_extents`` False lets the staged RGBA8 bilinear
+        kernel check its blocks itself (BLOCK_CHECK in sample.cl: the host's pass
+        over s and t was a quarter of the magnify set's call), True computes the
+        extents here first (every other kernel, and the rerun of a call whose
+        kernel found coordinates that need the exactly reducing build)."""
+        self.kernels._current()  # build / load the program before the timing starts
+        check = not host_extents and self.kind == "bilinear" and texture.levels[0].dtype == np.uint8 \
+            and s.dtype == t.dtype
+        if check:  # the staged kernel checks each block (finiteness, EXACT_FROM, the float32 path)
+            rs = rt = 0.0
+            exact = False
+            k = self.kernels
+        else:
+            rs, rt = _extents(self.kernels, s, t)  # max |s|, max |t|; NaN shows
+            if not (math.isfinite(rs) and math.isfinite(rt)):
+                return True
+            exact = rs * texture.width >= EXACT_FROM or rt * texture.height >= EXACT_FROM
+            k = self.exact_kernels if exact else self.kernels
+            k._current()
         t0 = time.perf_counter()
         before = UPLOADS.seconds
         tex = device_texture(k, texture, levels8=self.kind == "trilinear")
@@ -379,7 +412,11 @@ class Sampler:
                 args.append(np.int32(last if lam > 0 else 0))
         if staged:  # the staged RGBA8 bilinear kernel: STAGE samples per work item
             kernel = getattr(k, f"bilinear_rgba8_{c}_{on}")
-            args += [np.int64(P), np.int32(fast32(texture, s, rs, rt, wrap, every_level=False))]
+            f32 = fast32(texture, s, 0.0, 0.0, wrap, every_level=False) if check else \
+                fast32(texture, s, rs, rt, wrap, every_level=False)
+            flag = np.zeros(1, np.int32)
+            flagb = ocl.wrap_host(ctx, flag)
+            args += [np.int64(P), np.int32(f32), np.int32(check), flagb]
             n_items, local = -(-P // STAGE), 1
         t2 = time.perf_counter()
         ocl.run(kernel, queue, n_items, *args, local=local)
@@ -389,6 +426,8 @@ class Sampler:
         if flagb is not None:
             ocl.sync_host(queue, flagb, flag)
             flagged = bool(flag[0])
+            if check and flag[0] & 2 and not flag[0] & 1:  # huge coordinates: the exact build, host extents
+                return self._sample(texture, s, t, derivs, wrap, target, host_extents=True)
         if out is not target:
             target[...] = out
         t4 = time.perf_counter()

@@ -364,11 +364,45 @@ INLINE int wrap_select(int i, int n, int mode, double inv2n)
     return mode == WRAP_CLAMP ? clp : (mode == WRAP_REPEAT ? rep : mir);
 }
 
+/* The staged bilinear kernel's own check of its block (``check``; the host
+ * then skips its pass over s and t): max |s|, max |t| over the block's samples
+ * as the bits of |x| (see extents_*), then a block with a NaN or an infinity
+ * sets bit 0 of *flag and one with |s w| or |t h| >= EXACT_FROM_CL (the
+ * host's EXACT_FROM) bit 1, and returns without sampling (the host raises, or
+ * runs the whole call again with the exactly reducing build); otherwise the
+ * block takes the float32 address path when the host allows it (``fast32``)
+ * and its extents are below 2^22 texels.  The float32 path gives the double
+ * path's bits (ADDRESS32), so the per-block choice changes no sample. */
+#define EXACT_FROM_CL 0x1p29
+#define UT_f32 uint
+#define UT_f64 ulong
+#define ASU_f32 as_uint
+#define ASU_f64 as_ulong
+#define ASF_f32 as_float
+#define ASF_f64 as_double
+#define INFBITS_f32 0x7f800000u
+#define INFBITS_f64 0x7ff0000000000000uL
+#define ABSMASK_f32 0x7fffffffu
+#define ABSMASK_f64 0x7fffffffffffffffuL
+#define BLOCK_CHECK(CN, S, T, START, M, FW, FH, FLAG, F32)                                            \
+        UT_##CN ms_ = 0, mt_ = 0;                                                                     \
+        VEC16 for (int k = 0; k < (M); ++k) {    /* selects: PoCL's max() is a call */                \
+            const UT_##CN a_ = ASU_##CN(S[(START) + k]) & ABSMASK_##CN;                               \
+            const UT_##CN b_ = ASU_##CN(T[(START) + k]) & ABSMASK_##CN;                               \
+            ms_ = a_ > ms_ ? a_ : ms_;                                                                \
+            mt_ = b_ > mt_ ? b_ : mt_;                                                                \
+        }                                                                                             \
+        if (ms_ >= INFBITS_##CN || mt_ >= INFBITS_##CN) { atomic_or(FLAG, 1); return; }               \
+        const double rs_ = (double)ASF_##CN(ms_), rt_ = (double)ASF_##CN(mt_);                        \
+        if (rs_ * (FW) >= EXACT_FROM_CL || rt_ * (FH) >= EXACT_FROM_CL) { atomic_or(FLAG, 2); return; } \
+        F32 = F32 && rs_ * (FW) < 0x1p22 && rt_ * (FH) < 0x1p22;
+
 #define STAGED_KERNEL(CN, CT, ON)                                                                     \
 __kernel WIDE void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __global const CT *restrict t, \
                                          TEXARGS, const float scale, const int ws, const int wt,      \
                                          __global OUT_##ON *restrict out, const long n,               \
-                                         const int fast32)                                            \
+                                         const int fast32, const int check,                           \
+                                         __global int *restrict flag)                                 \
 {                                                                                                     \
     const long start = get_global_id(0) * STAGE;                                                      \
     const int m = (int)min((long)STAGE, n - start);                                                   \
@@ -378,7 +412,11 @@ __kernel WIDE void bilinear_rgba8_##CN##_##ON(__global const CT *restrict s, __g
     float A[STAGE], B[STAGE];                                                                         \
     int I00[STAGE], I10[STAGE], I01[STAGE], I11[STAGE];                                               \
     uint Q00[STAGE], Q10[STAGE], Q01[STAGE], Q11[STAGE];                                              \
-    if (fast32) {                  /* float32 addresses (see ADDRESS32); the wrap pair unswitched */   \
+    int f32 = fast32;                                                                                 \
+    if (check) {   /* the block's extents here instead of the host's (see BLOCK_CHECK) */             \
+        BLOCK_CHECK(CN, s, t, start, m, fw, fh, flag, f32)                                            \
+    }                                                                                                 \
+    if (f32) {                     /* float32 addresses (see ADDRESS32); the wrap pair unswitched */   \
         const int w1 = w - 1, h1 = h - 1;                                                             \
         if (ws == WRAP_REPEAT && wt == WRAP_REPEAT) {                                                 \
             VEC16 for (int k = 0; k < m; ++k) { ADDRESS32(s, t, w, h, w1, h1, wrap_and, wrap_and, 0,  \
@@ -427,6 +465,31 @@ INLINE float lerp1c(float p, float q, float a)
 #pragma OPENCL FP_CONTRACT ON
     return p + a * (q - p);
 }
+
+/* extents: max |s| and max |t| of a chunk of `chunk` coordinates per work item
+ * (work-groups of one), for the host's choice of address path and program
+ * (fast32, EXACT_REDUCTION): one pass over both arrays on every core instead of
+ * NumPy's four reductions on the host.  The maxima are taken over the bits of
+ * |x| as unsigned integers, which order non-negative floats as their values
+ * and put every NaN above the infinity (an integer reduction vectorises; a
+ * float one would need fast-math): part[2 g], part[2 g + 1] the bits of
+ * max |s|, max |t|. */
+#define EXTENTS_KERNEL(CN, CT, UT, AS)                                                                \
+__kernel WIDE void extents_##CN(__global const CT *restrict s, __global const CT *restrict t,       \
+                                const long n, const long chunk, __global UT *restrict part)           \
+{                                                                                                     \
+    const long g = get_global_id(0), lo = g * chunk, hi = min(n, lo + chunk);                         \
+    const int m = (int)(hi - lo);                                                                     \
+    UT ms = 0, mt = 0;                                                                                \
+    VEC16 for (int k = 0; k < m; ++k) {    /* selects: PoCL's max() is a call */                      \
+        const UT a = AS(s[lo + k]) & ABSMASK_##CN, b = AS(t[lo + k]) & ABSMASK_##CN;                  \
+        ms = a > ms ? a : ms;                                                                         \
+        mt = b > mt ? b : mt;                                                                         \
+    }                                                                                                 \
+    part[2 * g] = ms; part[2 * g + 1] = mt;                                                           \
+}
+EXTENTS_KERNEL(f32, float, uint, as_uint)
+EXTENTS_KERNEL(f64, double, ulong, as_ulong)
 
 STAGED_KERNEL(f32, float, u8)
 STAGED_KERNEL(f32, float, f32)
