@@ -281,25 +281,29 @@ def fixed_point_u8(variant, tex, dtype) -> bool:
     return variant.algorithm == "bilinear" and tex.levels[0].dtype == np.uint8 and np.dtype(dtype) == np.uint8
 
 
-@pytest.mark.parametrize("variant", [p for p in PARAMS if p.values[0].algorithm == "bilinear"])
+@pytest.mark.parametrize("variant", [p for p in PARAMS if p.values[0].algorithm in ("bilinear", "trilinear")])
 def test_staged_kernel_checks_each_block(variant):
     """The staged RGBA8 kernel checks its own blocks (no host pass over s and t):
     a block with a coordinate beyond 2^22 texels takes the double address path,
     one beyond EXACT_FROM makes the host run the call again with the exactly
     reducing build, the rest the float32 path; every sample as the Numba twin's
-    (float32 output bit-identical, uint8 within one level) and the reference's."""
+    (float32 output bit-identical, uint8 within one level) and the reference's.
+    Trilinear with zero derivatives (lambda = -inf: level 0) takes the same
+    kernel; it is held to the tolerance."""
     import re
 
     from workbench_plugins.texture import _opencl as O
 
     cl_limit = re.search(r"#define EXACT_FROM_CL (\S+)", O.CL_FILE.read_text()).group(1)
     assert float.fromhex(cl_limit) == O.EXACT_FROM  # the kernel's check and the host's choice agree
+    algo = variant.algorithm
     try:
-        twin = REG.get("texture/bilinear@numba").implementation()
+        twin = REG.get(f"texture/{algo}@numba").implementation()
     except UnknownVariantError:
         pytest.skip("no Numba twin")
-    ref = REG.get("texture/bilinear@reference").implementation()
+    ref = REG.get(f"texture/{algo}@reference").implementation()
     impl = variant.implementation()
+    d = np.zeros(4) if algo == "trilinear" else None
     tex = TEXTURES[(8, 8, "u8")]
     rng = np.random.default_rng(3)
     P = 5 * O.STAGE + 17
@@ -311,13 +315,13 @@ def test_staged_kernel_checks_each_block(variant):
                 s[O.STAGE + 5] = dt(bump)          # block 1 only
                 t[3 * O.STAGE + 1] = dt(-bump)     # block 3 only
             for wrap in (("repeat", "repeat"), ("clamp_to_edge", "repeat"), ("mirrored_repeat", "clamp_to_edge")):
-                a = sample(impl, tex, s, t, wrap=wrap, dtype=np.float32)
-                b = sample(twin, tex, s, t, wrap=wrap, dtype=np.float32)
-                c = sample(ref, tex, s, t, wrap=wrap, dtype=np.float32)
-                assert np.array_equal(a.view(np.int32), b.view(np.int32)), (dt, bump, wrap)
-                assert np.abs(a - c).max() <= TOLERANCE, (dt, bump, wrap)
-                a8 = sample(impl, tex, s, t, wrap=wrap, dtype=np.uint8).astype(int)
-                b8 = sample(twin, tex, s, t, wrap=wrap, dtype=np.uint8).astype(int)
+                a = sample(impl, tex, s, t, d, wrap=wrap, dtype=np.float32)
+                b = sample(twin, tex, s, t, d, wrap=wrap, dtype=np.float32)
+                c = sample(ref, tex, s, t, d, wrap=wrap, dtype=np.float32)
+                assert algo != "bilinear" or np.array_equal(a.view(np.int32), b.view(np.int32)), (dt, bump, wrap)
+                assert np.abs(a - c).max() <= TOLERANCE and np.abs(b - c).max() <= TOLERANCE, (dt, bump, wrap)
+                a8 = sample(impl, tex, s, t, d, wrap=wrap, dtype=np.uint8).astype(int)
+                b8 = sample(twin, tex, s, t, d, wrap=wrap, dtype=np.uint8).astype(int)
                 assert np.abs(a8 - b8).max() <= 1 and np.abs(a8 - to_u8(c)).max() <= 1, (dt, bump, wrap)
 
 

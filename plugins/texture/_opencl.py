@@ -334,13 +334,15 @@ class Sampler:
 
     def _sample(self, texture: Texture, s, t, derivs, wrap, out, host_extents: bool) -> bool:
         """:meth:`sample`; ``host_extents`` False lets the staged RGBA8 bilinear
-        kernel check its blocks itself (BLOCK_CHECK in sample.cl: the host's pass
+        kernel (the bilinear sampler's, and the trilinear one's where a shared
+        lambda <= 0 selects level 0) check its blocks itself (BLOCK_CHECK in sample.cl: the host's pass
         over s and t was a quarter of the magnify set's call), True computes the
         extents here first (every other kernel, and the rerun of a call whose
         kernel found coordinates that need the exactly reducing build)."""
         self.kernels._current()  # build / load the program before the timing starts
-        check = not host_extents and self.kind == "bilinear" and texture.levels[0].dtype == np.uint8 \
-            and s.dtype == t.dtype
+        check = not host_extents and texture.levels[0].dtype == np.uint8 and s.dtype == t.dtype and (
+            self.kind == "bilinear" or (self.kind == "trilinear" and derivs is not None and derivs.shape[0] == 1
+                                        and not float(lod(texture, derivs)[0]) > 0))  # the staged bilinear
         if check:  # the staged kernel checks each block (finiteness, EXACT_FROM, the float32 path)
             rs = rt = 0.0
             exact = False
