@@ -153,9 +153,11 @@ def test_one_sun_takes_the_branch_free_lighting_only_where_it_applies():
 
 @pytest.mark.parametrize("n", [1, 5, 1024, 2500])
 @pytest.mark.parametrize("shininess", [0.0, 1.0, 32.0, 77.0])
-def test_sun_lighting_kernel_gives_the_bits_of_light_point(n, shininess):
+@pytest.mark.parametrize("which", ["both", "specular", "lambert"])
+def test_sun_lighting_kernel_gives_the_bits_of_light_point(n, shininess, which):
     # the branch-free one-distant-light passes against the per-point lighting_kernel: back-facing
-    # normals, a point at the eye, a material without specular, normals of any length
+    # normals, a point at the eye, a material without specular, normals of any length; with one
+    # material (``which`` not "both") sun_lighting's pass with the material's terms taken out of it
     from workbench.stages.shade import Lights, Materials
     from workbench_plugins.shade._lighting_numba import (lighting_arrays, lighting_kernel, one_sun,
                                                           sun_lighting_kernel)
@@ -168,6 +170,11 @@ def test_sun_lighting_kernel_gives_the_bits_of_light_point(n, shininess):
     mats = Materials.from_list([dict(ambient=(0.1, 0.2, 0.3), diffuse=(0.8, 0.3, 0.2), specular=(0.5, 0.4, 0.3),
                                      emissive=(0.01, 0.0, 0.02), shininess=shininess),
                                 dict(diffuse=(0.2, 0.3, 0.8), specular=(0.0, 0.0, 0.0), shininess=shininess)])
+    if which != "both":
+        k = 0 if which == "specular" else 1
+        mats = Materials(*(a[k:k + 1] for a in (mats.ambient, mats.diffuse, mats.specular, mats.emissive,
+                                                mats.shininess)))
+        mat = np.zeros(n, np.int64)
     sun = Lights.from_list([dict(kind="distant", direction=(0.3, -1.0, -0.5), ambient=(0.2, 0.2, 0.1))])
     arrays = lighting_arrays(mats, sun, "phong")
     power_n, v = one_sun(arrays)

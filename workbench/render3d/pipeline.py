@@ -408,7 +408,7 @@ class Renderer:
 
         pool = self.__dict__.setdefault("_pool", BufferPool())  # buffers reused from frame to frame
         _POOL[:] = [pool]
-        tv = tl = 0.0
+        tv = tl = tw = 0.0
         n_src = 0
         for n_item, it in enumerate(items):
             m = it.obj.mesh
@@ -460,12 +460,20 @@ class Renderer:
             if vc is not None and attrs is not lit_vc:
                 attrs[:, _slice(attributes, "colour")] = vc
             if "eye" in dict(attributes):
-                attrs[:, _slice(attributes, "eye")] = out.eye
-                if out.normals is not None:
-                    attrs[:, _slice(attributes, "normal")] = out.normals
+                if out.normals is not None and _packable(attrs, out.eye, out.normals):
+                    from ._kernels import pack_eye_normals, threads_for
+
+                    with threads_for(nv):
+                        pack_eye_normals(out.eye, out.normals, attrs, _slice(attributes, "eye").start,
+                                         _slice(attributes, "normal").start)
+                else:
+                    attrs[:, _slice(attributes, "eye")] = out.eye
+                    if out.normals is not None:
+                        attrs[:, _slice(attributes, "normal")] = out.normals
             if "uv" in dict(attributes) and m.uv is not None and it.constant is None:
                 attrs[:, _slice(attributes, "uv")] = m.uv
             tl += clock() - a
+            a = clock()
             if direct is not None:  # the window pass checks the clip coordinates too (see _vertex_window)
                 _vertex_window(out.clip, p)
                 finite = _VERTEX_WINDOW[3] == 0
@@ -483,6 +491,7 @@ class Renderer:
                 chunks.append(_assemble(out.clip, attrs, tris) + (n_src + np.arange(nt, dtype=np.int64),))
             else:
                 chunks.append(_assemble(out.clip, attrs, tris[kept]) + (n_src + kept,))
+            tw += clock() - a
             n_src += nt
             src_const.append(self._constant(nt, const, bool))
             src_colour.append(colour)
@@ -492,6 +501,7 @@ class Renderer:
         _VERTEX_WINDOW.clear(), _CLASSES.clear()  # the early cull's per-mesh caches
         t["vertex"] = tv
         t["lighting (per vertex / polygon)"] = tl
+        t["window+early cull"] = tw  # the per-vertex window pass, the early cull and the direct split
         a = clock()
         if len(chunks) == 1:
             xyzw, attrs, source = chunks[0]
@@ -805,6 +815,13 @@ def _write(i, j, z, c, p: Plan, zbuf, code, colour, overlay) -> None:
         zbuf.ravel()[pix[k]] = zq[k]
     colour.reshape(-1, 3)[pix[k]] = c[k]
     overlay.ravel()[pix[k]] = True
+
+
+def _packable(attrs: np.ndarray, *columns: np.ndarray) -> bool:
+    """Whether :func:`workbench.render3d._kernels.pack_eye_normals` may write
+    ``columns`` into ``attrs``: C-contiguous float64, (V, K) and (V, 3) each."""
+    return all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 2 and a.flags.c_contiguous
+               for a in (attrs,) + columns) and all(c.shape == (attrs.shape[0], 3) for c in columns)
 
 
 def _all_finite(a: np.ndarray) -> bool:
