@@ -253,6 +253,20 @@ def _interp3_at(attrs, r0, r1, r2, c0, c1, c2, a, l0, l1, l2):
             l0 * attrs[r0, c0, a + 2] + l1 * attrs[r1, c1, a + 2] + l2 * attrs[r2, c2, a + 2])
 
 
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _corners(indexed, vid, t):
+    """Where triangle t's corner k has its data: row R_k, depth column Z_k,
+    1/w column W_k and attribute corner A_k.  A gathered batch: row t,
+    columns k (z (T, 3), inv_w (T, 3), attrs (T, 3, K)); an indexed one
+    (``vid`` the vertex ids): row vid[t, k] of the per-vertex window
+    coordinates (x, y, z, 1/w: columns 2 and 3) and attrs (V, 1, K)."""
+    if indexed:
+        R0, R1, R2 = np.int64(vid[t, 0]), np.int64(vid[t, 1]), np.int64(vid[t, 2])
+        return R0, R1, R2, 2, 2, 2, 3, 3, 3, 0, 0, 0
+    R = np.int64(t)
+    return R, R, R, 0, 1, 2, 0, 1, 2, 0, 1, 2
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _setup(xy, sx0, sy0, sx1, sy1, S, box):
     """Snap (S (M, 6)) and clip each triangle's box of centres (box (M, 4):
@@ -519,17 +533,7 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
         if i0 >= i1 or j0 >= j1:
             continue
         r, c0, c1, c2, dx0, dy0, dx1, dy1, dx2, dy2, f0, f1, f2 = _start(S, t, i0, j0)
-        # where corner k's data lies: row R_k, depth column Z_k, 1/w column W_k, attribute corner A_k
-        if indexed:
-            R0, R1, R2 = np.int64(vid[t, 0]), np.int64(vid[t, 1]), np.int64(vid[t, 2])
-            Z0 = Z1 = Z2 = 2
-            W0 = W1 = W2 = 3
-            A0 = A1 = A2 = 0
-        else:
-            R0 = R1 = R2 = np.int64(t)
-            Z0, Z1, Z2 = 0, 1, 2
-            W0, W1, W2 = 0, 1, 2
-            A0, A1, A2 = 0, 1, 2
+        R0, R1, R2, Z0, Z1, Z2, W0, W1, W2, A0, A1, A2 = _corners(indexed, vid, t)
         z0, z1, z2 = z[R0, Z0], z[R1, Z1], z[R2, Z2]
         flat = False
         r8 = g8 = b8 = np.uint8(0)
@@ -764,14 +768,7 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
             t = pt[p]
             px = pi[p] * 256 + 128
             b0, b1, b2 = _pixel_bary(S, rs[t], t, px, py)
-            if indexed:  # corner k's row R_k, 1/w column W_k, attribute corner A_k (as _draw_tile)
-                R0, R1, R2 = np.int64(vid[t, 0]), np.int64(vid[t, 1]), np.int64(vid[t, 2])
-                W0 = W1 = W2 = 3
-                A0 = A1 = A2 = 0
-            else:
-                R0 = R1 = R2 = np.int64(t)
-                W0, W1, W2 = 0, 1, 2
-                A0, A1, A2 = 0, 1, 2
+            R0, R1, R2, _z0, _z1, _z2, W0, W1, W2, A0, A1, A2 = _corners(indexed, vid, t)
             l0, l1, l2 = _lambda(b0, b1, b2, inv_w[R0, W0], inv_w[R1, W1], inv_w[R2, W2], perspective)
             ex, ey, ez = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, a, l0, l1, l2)
             x, y, zn = _interp3_at(attrs, R0, R1, R2, A0, A1, A2, e, l0, l1, l2)
