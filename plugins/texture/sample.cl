@@ -366,7 +366,7 @@ INLINE int wrap_select(int i, int n, int mode, double inv2n)
 
 /* The staged bilinear kernel's own check of its block (``check``; the host
  * then skips its pass over s and t): max |s|, max |t| over the block's samples
- * as the bits of |x| (see extents_*), then a block with a NaN or an infinity
+ * as the bits of |x| (ABS_BITS_MAX), then a block with a NaN or an infinity
  * sets bit 0 of *flag and one with |s w| or |t h| >= EXACT_FROM_CL (the
  * host's EXACT_FROM) bit 1, and returns without sampling (the host raises, or
  * runs the whole call again with the exactly reducing build); otherwise the
@@ -384,14 +384,20 @@ INLINE int wrap_select(int i, int n, int mode, double inv2n)
 #define INFBITS_f64 0x7ff0000000000000uL
 #define ABSMASK_f32 0x7fffffffu
 #define ABSMASK_f64 0x7fffffffffffffffuL
-#define BLOCK_CHECK(CN, S, T, START, M, FW, FH, FLAG, F32)                                            \
-        UT_##CN ms_ = 0, mt_ = 0;                                                                     \
-        VEC16 for (int k = 0; k < (M); ++k) {    /* selects: PoCL's max() is a call */                \
+/* MS, MT = the bits of max |S|, max |T| over S[START .. START + M) as unsigned
+ * integers, which order non-negative floats as their values and put every NaN
+ * above the infinity (an integer reduction vectorises; a float one would need
+ * fast-math; selects, since PoCL's max() is a call). */
+#define ABS_BITS_MAX(CN, S, T, START, M, MS, MT)                                                      \
+        UT_##CN MS = 0, MT = 0;                                                                       \
+        VEC16 for (int k = 0; k < (M); ++k) {                                                         \
             const UT_##CN a_ = ASU_##CN(S[(START) + k]) & ABSMASK_##CN;                               \
             const UT_##CN b_ = ASU_##CN(T[(START) + k]) & ABSMASK_##CN;                               \
-            ms_ = a_ > ms_ ? a_ : ms_;                                                                \
-            mt_ = b_ > mt_ ? b_ : mt_;                                                                \
-        }                                                                                             \
+            MS = a_ > MS ? a_ : MS;                                                                   \
+            MT = b_ > MT ? b_ : MT;                                                                   \
+        }
+#define BLOCK_CHECK(CN, S, T, START, M, FW, FH, FLAG, F32)                                            \
+        ABS_BITS_MAX(CN, S, T, START, M, ms_, mt_)                                                    \
         if (ms_ >= INFBITS_##CN || mt_ >= INFBITS_##CN) { atomic_or(FLAG, 1); return; }               \
         const double rs_ = (double)ASF_##CN(ms_), rt_ = (double)ASF_##CN(mt_);                        \
         if (rs_ * (FW) >= EXACT_FROM_CL || rt_ * (FH) >= EXACT_FROM_CL) { atomic_or(FLAG, 2); return; } \
@@ -469,27 +475,18 @@ INLINE float lerp1c(float p, float q, float a)
 /* extents: max |s| and max |t| of a chunk of `chunk` coordinates per work item
  * (work-groups of one), for the host's choice of address path and program
  * (fast32, EXACT_REDUCTION): one pass over both arrays on every core instead of
- * NumPy's four reductions on the host.  The maxima are taken over the bits of
- * |x| as unsigned integers, which order non-negative floats as their values
- * and put every NaN above the infinity (an integer reduction vectorises; a
- * float one would need fast-math): part[2 g], part[2 g + 1] the bits of
- * max |s|, max |t|. */
-#define EXTENTS_KERNEL(CN, CT, UT, AS)                                                                \
+ * NumPy's four reductions on the host; part[2 g], part[2 g + 1] the bits of
+ * max |s|, max |t| (ABS_BITS_MAX). */
+#define EXTENTS_KERNEL(CN, CT)                                                                        \
 __kernel WIDE void extents_##CN(__global const CT *restrict s, __global const CT *restrict t,       \
-                                const long n, const long chunk, __global UT *restrict part)           \
+                                const long n, const long chunk, __global UT_##CN *restrict part)     \
 {                                                                                                     \
     const long g = get_global_id(0), lo = g * chunk, hi = min(n, lo + chunk);                         \
-    const int m = (int)(hi - lo);                                                                     \
-    UT ms = 0, mt = 0;                                                                                \
-    VEC16 for (int k = 0; k < m; ++k) {    /* selects: PoCL's max() is a call */                      \
-        const UT a = AS(s[lo + k]) & ABSMASK_##CN, b = AS(t[lo + k]) & ABSMASK_##CN;                  \
-        ms = a > ms ? a : ms;                                                                         \
-        mt = b > mt ? b : mt;                                                                         \
-    }                                                                                                 \
+    ABS_BITS_MAX(CN, s, t, lo, (int)(hi - lo), ms, mt)                                                \
     part[2 * g] = ms; part[2 * g + 1] = mt;                                                           \
 }
-EXTENTS_KERNEL(f32, float, uint, as_uint)
-EXTENTS_KERNEL(f64, double, ulong, as_ulong)
+EXTENTS_KERNEL(f32, float)
+EXTENTS_KERNEL(f64, double)
 
 STAGED_KERNEL(f32, float, u8)
 STAGED_KERNEL(f32, float, f32)
