@@ -292,17 +292,24 @@ def _extents(kernels, s: np.ndarray, t: np.ndarray) -> tuple[float, float]:
 FAST32_BELOW = 2.0 ** 22
 
 
-def fast32(texture: Texture, s: np.ndarray, rs: float, rt: float, wrap, every_level: bool) -> bool:
-    """Whether the staged kernels may take their float32 address path: float32
-    coordinates, repeat or clamp_to_edge on both axes, level 0's (or, with
-    ``every_level``, every level's) sides powers of two, and max |s| w, max |t|
-    h below :data:`FAST32_BELOW` (``rs``, ``rt`` the extents of s and t)."""
+def fast32_allowed(texture: Texture, s: np.ndarray, wrap, every_level: bool) -> bool:
+    """Whether the staged kernels' float32 address path applies but for the
+    coordinates' extents: float32 coordinates, repeat or clamp_to_edge on both
+    axes, level 0's (or, with ``every_level``, every level's) sides powers of
+    two (the staged bilinear kernel's own check, ``check``, tests the extents
+    per block)."""
     if s.dtype != np.float32 or any(m not in ("repeat", "clamp_to_edge") for m in wrap):
         return False
     levels = texture.levels if every_level else texture.levels[:1]
-    if any(n & (n - 1) for lv in levels for n in lv.shape[:2]):
-        return False
-    return rs * texture.width < FAST32_BELOW and rt * texture.height < FAST32_BELOW
+    return not any(n & (n - 1) for lv in levels for n in lv.shape[:2])
+
+
+def fast32(texture: Texture, s: np.ndarray, rs: float, rt: float, wrap, every_level: bool) -> bool:
+    """Whether the staged kernels may take their float32 address path:
+    :func:`fast32_allowed`, and max |s| w, max |t| h below
+    :data:`FAST32_BELOW` (``rs``, ``rt`` the extents of s and t)."""
+    return fast32_allowed(texture, s, wrap, every_level) and \
+        rs * texture.width < FAST32_BELOW and rt * texture.height < FAST32_BELOW
 
 
 class Sampler:
@@ -344,7 +351,7 @@ class Sampler:
             self.kind == "bilinear" or (self.kind == "trilinear" and derivs is not None and derivs.shape[0] == 1
                                         and not float(lod(texture, derivs)[0]) > 0))  # the staged bilinear
         if check:  # the staged kernel checks each block (finiteness, EXACT_FROM, the float32 path)
-            rs = rt = 0.0
+            rs = rt = math.nan  # not computed: read only where check is False
             exact = False
             k = self.kernels
         else:
@@ -414,7 +421,7 @@ class Sampler:
                 args.append(np.int32(last if lam > 0 else 0))
         if staged:  # the staged RGBA8 bilinear kernel: STAGE samples per work item
             kernel = getattr(k, f"bilinear_rgba8_{c}_{on}")
-            f32 = fast32(texture, s, 0.0, 0.0, wrap, every_level=False) if check else \
+            f32 = fast32_allowed(texture, s, wrap, every_level=False) if check else \
                 fast32(texture, s, rs, rt, wrap, every_level=False)
             flag = np.zeros(1, np.int32)
             flagb = ocl.wrap_host(ctx, flag)
