@@ -136,11 +136,19 @@ def height_gradient(uv, height: Texture, scale: float, wrap="repeat", sampler_im
     return d_u, d_v
 
 
+#: Largest |D| (the tangential perturbation of a unit normal) :func:`perturb_from_gradient` applies.
+STEEPEST = 1e6
+
+
 def perturb_from_gradient(nrm, dpdu, dpdv, d_u, d_v) -> np.ndarray:
     """Blinn's perturbed unit normals (P, 3) from unit normals ``nrm``,
     per-fragment frames ``dpdu``, ``dpdv`` (P, 3) and the displacement's
     derivatives ``d_u``, ``d_v`` (P,) (see the module docstring; rows with
-    no perturbation are returned unchanged, bit for bit)."""
+    no perturbation are returned unchanged, bit for bit).  D is made
+    tangential to n after rounding.  Degenerate input: a frame with no area
+    leaves the normal unchanged; a nearly degenerate one (tangents of length
+    1e-100, or a tangent along n) gives a perturbation limited to |D| =
+    :data:`STEEPEST`, so the normal stays in n's hemisphere."""
     n = _array(nrm, "nrm", (3,))
     p = n.shape[0]
     pu = _array(dpdu, "dpdu", (3,), p)
@@ -160,6 +168,19 @@ def perturb_from_gradient(nrm, dpdu, dpdv, d_u, d_v) -> np.ndarray:
     with np.errstate(over="ignore", invalid="ignore"):
         d = (du[:, None] * np.cross(nu, pv) - dv[:, None] * np.cross(nu, pu)) * scale[:, None]
     d[~np.all(np.isfinite(d), axis=1)] = 0.0
+    # D is tangential (D . n = 0) but its rounding is not: a frame whose tangents (nearly) vanish, or
+    # whose plane holds n, makes |D| huge and its rounding along n can then outweigh n and flip the
+    # normal into the other hemisphere.  So D loses its component along n, and |D| is limited to
+    # STEEPEST (the normal at least 1e-6 rad from the tangent plane; the rounding left along n is then
+    # about 1e-10 against n's 1).
+    big = np.abs(d).max(axis=1)  # rows scaled by their largest component first: no overflow on squaring
+    steep = big > STEEPEST
+    if steep.any():
+        d[steep] /= big[steep, None]
+    d -= np.sum(d * nu, axis=1)[:, None] * nu
+    if steep.any():
+        ds = d[steep]
+        d[steep] = ds * (STEEPEST / np.maximum(np.linalg.norm(ds, axis=1), 1e-300))[:, None]
     moved = np.any(d != 0.0, axis=1)
     out = n.copy()
     if moved.any():
