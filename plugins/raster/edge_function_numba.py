@@ -136,9 +136,10 @@ from workbench_plugins.interp._kernels_numba import _lambda, to_u8
 from workbench_plugins.shade._lighting_numba import light_point, one_sun, sun_lighting  # noqa: F401
 
 #: Batches binned by one thread below this (each parallel region wakes and
-#: waits for every thread: on a busy machine that costs more than binning
-#: 100k triangles, about 0.3 ms).
-BIN_PARALLEL_MIN = 1 << 17
+#: waits for every thread: on a busy machine that costs more than binning a
+#: few thousand triangles).  The value of
+#: ``workbench.render3d._kernels.PARALLEL_MIN`` (measured there).
+BIN_PARALLEL_MIN = 1 << 14
 
 #: resolve_image with a depth buffer writes interpolated colours as fragments
 #: are stored (immediate) for batches above this many triangles, else per

@@ -86,9 +86,10 @@ TOLERANCE = 1e-12
 POWER_BY_SQUARING_MAX = 128.0
 
 #: Batches smaller than this run on one thread: waking the thread pool costs
-#: more than it saves there (about 0.1 ms idle, and up to 0.1 s when other
-#: processes keep the cores busy).  The bits are the same either way.
-PARALLEL_MIN = 1 << 17
+#: more than it saves there (about 0.1 ms idle, more when other processes
+#: keep the cores busy).  The bits are the same either way.  The value of
+#: ``workbench.render3d._kernels.PARALLEL_MIN`` (measured there).
+PARALLEL_MIN = 1 << 14
 
 
 @numba.njit(cache=True, nogil=True)

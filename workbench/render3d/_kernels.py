@@ -41,9 +41,13 @@ import numpy as np  # noqa: E402
 
 #: Batches below this many elements run the glue kernels on one thread: each
 #: parallel region costs a wake-up of every thread and a wait for the last
-#: one, which on a busy machine can cost more than the kernel (the
-#: icosphere's 82k triangles take well under a millisecond on one thread).
-PARALLEL_MIN = 1 << 17
+#: one, which on a busy machine can cost more than a kernel of a few thousand
+#: elements.  Was 2**17, which kept the icosphere's per-vertex and per-triangle
+#: passes (41k vertices, 82k triangles, about 4 ms a frame) on one thread; at
+#: 2**14 they use both: 2-thread frames 1.04-1.10x faster (Gouraud culled and
+#: unculled, Phong; paired frames in one process, OMP_WAIT_POLICY=PASSIVE, with
+#: the lighting's and the binning's thresholds lowered alike).
+PARALLEL_MIN = 1 << 14
 
 
 @contextlib.contextmanager
