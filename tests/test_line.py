@@ -106,7 +106,11 @@ def test_backends_bit_identical(reference, other, segs):
 def test_translation_invariance(variant, segs, shift):
     """Translating the endpoints by an integer vector translates the pixels.  Exactly for
     ``exact`` variants; for the others up to ties, where the rounding of the accumulated
-    float may go either way (both pixels admissible)."""
+    float may go either way (both pixels admissible); for ``float32`` variants also where
+    the exact minor coordinate lies within the float32 DDA's error bound of a tie
+    (:func:`_float32_near_tie`: float32 spacing grows with the coordinates, so a
+    translation moves the rounding, e.g. segment (0, 0) -> (73, -4) moved by (0, -2048):
+    test_float32_translation_moves_a_near_tie_pixel)."""
     di, dj = shift
     moved = segs + np.array([di, dj, di, dj])
     a = stage.rasterize(variant.implementation(), segs)
@@ -120,8 +124,48 @@ def test_translation_invariance(variant, segs, shift):
         seg = segs[a.prim[q]]
         ideal = ideal_pixels(*seg)
         m = a.i[q] if is_x_major(*seg) else a.j[q]
-        assert len(ideal[int(m)]) == 2, (f"{variant.id}: translation by {shift} changed a non-tie pixel "
-                                         f"of segment {seg.tolist()}")
+        if len(ideal[int(m)]) == 2:
+            continue
+        assert "float32" in variant.tags and _float32_near_tie(seg, moved[a.prim[q]], int(m)), (
+            f"{variant.id}: translation by {shift} changed a non-tie pixel of segment {seg.tolist()}")
+
+
+def _float32_near_tie(seg, moved, major) -> bool:
+    """Whether the exact minor coordinate of ``seg`` at major coordinate ``major`` lies
+    within the float32 DDA's error bound (plugins/line/dda.py: after t steps at most
+    t (|m - fl(m)| + ulp(y_max) / 2) + ulp(y_max) / 2, the last term the + 0.5) of a
+    half-integer, for ``seg`` or its translate ``moved`` (whichever bound is larger):
+    only there can either run leave the ideal pixel."""
+    i0, j0, i1, j1 = (int(v) for v in seg)
+    x_major = abs(i1 - i0) >= abs(j1 - j0)
+    steps, d_minor = (abs(i1 - i0), j1 - j0) if x_major else (abs(j1 - j0), i1 - i0)
+    t = abs(major - (i0 if x_major else j0))
+    exact = (j0 if x_major else i0) + t * d_minor / max(steps, 1)
+    slope_error = abs(d_minor / max(steps, 1) - float(np.float32(d_minor) / np.float32(max(steps, 1))))
+
+    def bound(s):
+        y_max = float(max(abs(int(s[1])), abs(int(s[3])))) if x_major else float(max(abs(int(s[0])), abs(int(s[2]))))
+        ulp = float(np.spacing(np.float32(y_max + 1.0)))
+        return t * (slope_error + ulp / 2) + ulp / 2
+
+    return abs(exact - np.floor(exact) - 0.5) <= max(bound(seg), bound(moved))
+
+
+@pytest.mark.parametrize("variant", [v for v in ALL if "float32" in v.values[0].tags])
+def test_float32_translation_moves_a_near_tie_pixel(variant):
+    """The hard case hypothesis found (README's test command, 'dev' profile): the float32
+    DDA is not translation-invariant.  (0, 0) -> (73, -4) moved by (0, -2048) changes the
+    pixel at x = 64, whose exact y = -256/73 = -3.5068... is 0.0068 from a tie, within the
+    float32 bound there: ulp(2053) = 2**-12 in float32, so 64 (|m - fl(m)| + 2**-13) + 2**-13 = 0.0079."""
+    seg, shift = np.array([[0, 0, 73, -4]]), (0, -2048)
+    moved = seg + np.array([shift[0], shift[1], shift[0], shift[1]])
+    a = stage.rasterize(variant.implementation(), seg)
+    b = stage.rasterize(variant.implementation(), moved)
+    changed = np.flatnonzero((a.i + shift[0] != b.i) | (a.j + shift[1] != b.j))
+    assert all(_float32_near_tie(seg[0], moved[0], int(x)) for x in a.i[changed]), a.i[changed].tolist()
+    if variant.algorithm == "dda_float32":  # (another float32 method may round differently)
+        assert a.i[changed].tolist() == [64], (a.i[changed].tolist(), a.j[changed].tolist(), b.j[changed].tolist())
+    assert not _float32_near_tie(seg[0], moved[0], 63)  # the bound is not a blanket licence
 
 
 @pytest.mark.parametrize("variant", SYMMETRIC)
