@@ -23,6 +23,11 @@ nearest half-integer, which is a multiple of 1 / (2A) when not zero.
   it leaves the ideal set on surprisingly short lines, and near
   |coordinate| = 2**22..2**24, where float32 spacing is 0.5..2, even y += m
   itself stalls.  See tests/test_line.py::test_float32_dda_first_failure.
+  Nor is it translation-invariant off exact ties: the spacing grows with the
+  coordinates, so translating a segment moves a pixel whose exact y lies
+  within the bound above of a tie ((0, 0) -> (73, -4) moved by (0, -2048):
+  x = 64, 0.0068 from a tie;
+  tests/test_line.py::test_float32_translation_moves_a_near_tie_pixel).
 
 Degenerate input: a zero-length segment draws its one pixel (A = 0, m = 0);
 an empty batch gives empty Fragments.  Complexity: O(A + 1) per segment.
