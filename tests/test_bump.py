@@ -101,17 +101,25 @@ def _displaced_normal(A, B, n, du, dv):
 @given(A=vec, B=vec, a=st.floats(-1, 1), b=st.floats(-1, 1), scale=st.floats(0.01, 2),
        s=st.floats(2.0 / N, 1 - 2.0 / N), t=st.floats(2.0 / N, 1 - 2.0 / N))
 def test_linear_ramp_matches_the_displaced_plane(sampler, A, B, a, b, scale, s, t):
+    """The tolerance follows the frame's conditioning: an error e in the height's
+    derivatives tilts the normal by about e (|n x A| + |n x B|) / |A x B|, and the texels
+    are float32 (e up to a few 2**-24 per sample, times N / 2 from the central
+    difference): with |B| = 1/32 against |A| = 1 an exact float32 ramp already leaves
+    2.4e-5 (hypothesis, 'dev' profile).  Frames conditioned worse than 100 are skipped."""
     A, B = np.array(A), np.array(B)
     N_ = np.cross(A, B)
     if np.linalg.norm(N_) < 1e-2 or max(np.linalg.norm(A), np.linalg.norm(B)) > 1e3:
         return
     n = _unit(N_)
+    cond = (np.linalg.norm(np.cross(n, A)) + np.linalg.norm(np.cross(n, B))) / np.linalg.norm(N_)
+    if cond > 100:
+        return
     # red = 0.5 + 0.25 a (s - 1/2) + 0.25 b (t - 1/2): inside [0, 1], in a float32 texture
     tex = _ramp(0.25 * a, 0.25 * b, 0.5 - 0.125 * (a + b))
     got = bump.perturb_normals(n[None], A[None], B[None], np.array([[s, t]]), tex, scale, "clamp_to_edge",
                                _impl(sampler))[0]
     want = _displaced_normal(A, B, n, scale * 0.25 * a, scale * 0.25 * b)
-    np.testing.assert_allclose(got, want, atol=2e-5)
+    np.testing.assert_allclose(got, want, atol=2e-5 + 4 * 2.0 ** -24 * N * max(scale, 1.0) * cond)
 
 
 @pytest.mark.parametrize("sampler", _samplers(True))
