@@ -174,19 +174,40 @@ def test_simple_depth_sort_fails_full_repairs(name, scene, simple_min):
             assert err["wrong_fraction"] > simple_min, (v.id, err)
 
 
-def exact_tie_pixels(tris, w=W, h=H) -> np.ndarray:
-    """Pixels where two different sources are nearest at exactly the same depth."""
+def _centre_depths(tris, w=W, h=H) -> dict:
+    """(j, i) -> [(exact depth, source), ...] of every triangle covering the centre."""
     flat = WindowTriangles(tris.xy, np.full_like(tris.z, 0.5), tris.inv_w, tris.source, tris.attrs)
     f = rasterize_reference_free(flat, Scissor.full(w, h))
-    best: dict = {}
+    out: dict = {}
     for t, i, j, z in zip(f.tri.tolist(), f.i.tolist(), f.j.tolist(), _exact_depths(tris, f.tri, f.i, f.j)):
-        if 0 <= z < 1:
-            best.setdefault((j, i), []).append((z, int(tris.source[t])))
+        out.setdefault((j, i), []).append((z, int(tris.source[t])))
+    return out
+
+
+def exact_tie_pixels(tris, w=W, h=H, within: Fraction = Fraction(0)) -> np.ndarray:
+    """Pixels where two different sources are nearest at exactly the same depth (or,
+    with ``within`` > 0, at exact depths at most that far apart)."""
     tie = np.zeros((h, w), bool)
-    for (j, i), c in best.items():
-        zmin = min(z for z, _ in c)
-        tie[j, i] = len({sid for z, sid in c if z == zmin}) > 1
+    for (j, i), c in _centre_depths(tris, w, h).items():
+        c = [(z, sid) for z, sid in c if 0 <= z < 1]
+        if c:
+            zmin = min(z for z, _ in c)
+            tie[j, i] = len({sid for z, sid in c if z - zmin <= within}) > 1
     return tie
+
+
+def far_plane_pixels(tris, w=W, h=H) -> np.ndarray:
+    """Pixels some triangle covers at exact depth 1: depth sorts paint those fragments,
+    the z-buffer (and the exact reference) does not (docs/conventions.md)."""
+    far = np.zeros((h, w), bool)
+    for (j, i), c in _centre_depths(tris, w, h).items():
+        far[j, i] = any(z == 1 for z, _ in c)
+    return far
+
+
+#: Exact depths this close at a centre count as a tie for the depth sorts (window depths lie in
+#: [0, 1]; DepthSortFull's side tests use a relative tolerance of 1e-12).
+NEAR_TIE = Fraction(1, 10 ** 9)
 
 
 @pytest.mark.parametrize("variant", SPLITTERS)
@@ -197,14 +218,37 @@ def test_full_depth_sort_random_tilted(variant, tris):
     line (pieces' new vertices are snapped): at most 2 per split, and (b) at
     centres where two non-coplanar triangles are nearest at exactly the same depth
     (touching, or an intersection line through the centre), where no painting
-    order can honour the z-buffer's tie rule.  Never a fallback."""
+    order can honour the z-buffer's tie rule, or at depths within NEAR_TIE of each
+    other: a sort's side-of-plane tests are relative to the triangle's size, so a
+    vertex 1e-305 off a plane is on it (hypothesis, 'dev' profile: a triangle tilted
+    by 5e-305 in depth, whose intersection line with another runs through a centre
+    where the exact depths differ by 1.3e-305); and (c) at centres covered at depth
+    exactly 1, which depth sorts paint and the reference does not (a vertex at z = 1
+    on a centre, found by the 'thorough' profile).  Never a fallback."""
     impl = variant.implementation()
     vis, shown = run(impl, tris)
     got, ref = visible_source(vis, shown), exact_visible(tris, None, W, H)
-    wrong = (got != ref) & ~exact_tie_pixels(tris)
+    wrong = (got != ref) & ~exact_tie_pixels(tris, within=NEAR_TIE) & ~far_plane_pixels(tris)
     assert impl.last_stats["fallbacks"] == 0
     assert wrong.sum() <= 2 * impl.last_stats["splits"], (int(wrong.sum()), impl.last_stats, tris.xy.tolist(),
                                                           tris.z.tolist())
+
+
+@pytest.mark.parametrize("variant", SPLITTERS)
+def test_full_depth_sort_near_tie_on_an_intersection_line(variant):
+    """Found by hypothesis: a triangle tilted by 5e-305 in depth crosses z = x - y along
+    x = y, through the centre of pixel (0, 0), where the exact depths are 1.3e-305 apart.
+    The sort calls the tilted one's vertices on the other's plane (no split) and may
+    show either there: a near tie (NEAR_TIE), not an exact one; nowhere else wrong."""
+    tris = WindowTriangles.from_arrays([[[0, 0], [0, 1], [2, 0]], [[1, 0], [0, 0], [1, 1]]],
+                                       [[0.0, 0.0, 5.109969445056715e-305], [1.0, 0.0, 0.0]])
+    impl = variant.implementation()
+    vis, shown = run(impl, tris)
+    wrong = visible_source(vis, shown) != exact_visible(tris, None, W, H)
+    assert impl.last_stats["fallbacks"] == 0
+    near = exact_tie_pixels(tris, within=NEAR_TIE)
+    assert not exact_tie_pixels(tris)[0, 0] and near[0, 0]
+    assert not (wrong & ~near).any(), np.argwhere(wrong).tolist()
 
 
 @pytest.mark.parametrize("variant", SPLITTERS)
