@@ -28,8 +28,8 @@ from workbench.exact.visibility import (ExactRaster, _exact_depths, exact_visibl
 from workbench.registry import get_registry
 from workbench.stages import hsr as stage
 from workbench.stages import raster as raster_stage
-from workbench.stages.raster import (DepthTest, Scissor, WindowTriangles, rasterize_reference_free,
-                                     resolve_fragments)
+from workbench.stages.raster import (SUBPIXEL_SCALE, DepthTest, Scissor, WindowTriangles,
+                                     rasterize_reference_free, resolve_fragments)
 from workbench.testing.hsr import (PRECISIONS, SPLIT_LINE_PIXELS, constant_depth_stack, cyclic_scene,
                                    penetrating_scene, three_bar_cycle)
 
@@ -196,6 +196,24 @@ def exact_tie_pixels(tris, w=W, h=H, within: Fraction = Fraction(0)) -> np.ndarr
     return tie
 
 
+def edge_pixels(tris, w=W, h=H) -> np.ndarray:
+    """Pixels whose centre lies exactly on the boundary of a triangle (an edge function
+    of the snapped vertices is 0 there and the others are not negative)."""
+    s = tris.snapped().reshape(-1, 3, 2)
+    px = (np.arange(w) * SUBPIXEL_SCALE + SUBPIXEL_SCALE // 2)[None, :]
+    py = (np.arange(h) * SUBPIXEL_SCALE + SUBPIXEL_SCALE // 2)[:, None]
+    on = np.zeros((h, w), bool)
+    for p in s.tolist():
+        e = [(p[(k + 2) % 3][0] - p[(k + 1) % 3][0]) * (py - p[(k + 1) % 3][1])
+             - (p[(k + 2) % 3][1] - p[(k + 1) % 3][1]) * (px - p[(k + 1) % 3][0]) for k in range(3)]
+        if (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) == (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]):
+            continue  # zero area: covers nothing
+        for sign in (1, -1):
+            inside = (sign * e[0] >= 0) & (sign * e[1] >= 0) & (sign * e[2] >= 0)
+            on |= inside & ((e[0] == 0) | (e[1] == 0) | (e[2] == 0))
+    return on
+
+
 def far_plane_pixels(tris, w=W, h=H) -> np.ndarray:
     """Pixels some triangle covers at exact depth 1: depth sorts paint those fragments,
     the z-buffer (and the exact reference) does not (docs/conventions.md)."""
@@ -224,11 +242,17 @@ def test_full_depth_sort_random_tilted(variant, tris):
     by 5e-305 in depth, whose intersection line with another runs through a centre
     where the exact depths differ by 1.3e-305); and (c) at centres covered at depth
     exactly 1, which depth sorts paint and the reference does not (a vertex at z = 1
-    on a centre, found by the 'thorough' profile).  Never a fallback."""
+    on a centre, found by the 'thorough' profile); and (d) when something was split,
+    at centres exactly on a triangle's edge: a cut's new vertex on that edge is
+    snapped, which tilts the piece's edge by under 1/256 pixel and flips the tie
+    rule at every centre on the edge (test_full_depth_sort_split_edge_through_centres).
+    Never a fallback."""
     impl = variant.implementation()
     vis, shown = run(impl, tris)
     got, ref = visible_source(vis, shown), exact_visible(tris, None, W, H)
     wrong = (got != ref) & ~exact_tie_pixels(tris, within=NEAR_TIE) & ~far_plane_pixels(tris)
+    if impl.last_stats["splits"]:
+        wrong &= ~edge_pixels(tris)
     assert impl.last_stats["fallbacks"] == 0
     assert wrong.sum() <= 2 * impl.last_stats["splits"], (int(wrong.sum()), impl.last_stats, tris.xy.tolist(),
                                                           tris.z.tolist())
@@ -249,6 +273,22 @@ def test_full_depth_sort_near_tie_on_an_intersection_line(variant):
     near = exact_tie_pixels(tris, within=NEAR_TIE)
     assert not exact_tie_pixels(tris)[0, 0] and near[0, 0]
     assert not (wrong & ~near).any(), np.argwhere(wrong).tolist()
+
+
+@pytest.mark.parametrize("variant", SPLITTERS)
+def test_full_depth_sort_split_edge_through_centres(variant):
+    """Found by hypothesis ('dev' profile): the big triangle's right edge (11, 0) ->
+    (6.5, 13.5), x = 11 - y / 3, runs exactly through four centres, which the tie rule
+    leaves out.  Splitting it against the small tilted triangle puts a snapped vertex on
+    that edge, and the pieces cover those centres: the only wrong pixels, all on it."""
+    xy = [[[0, 0], [6.5, 13.5], [11, 0]], [[0, 0], [0, 1], [1, 0]]]
+    tris = WindowTriangles.from_arrays(xy, [[0, 1, 0], [0, 0, 0.03125]])
+    impl = variant.implementation()
+    vis, shown = run(impl, tris)
+    wrong = visible_source(vis, shown) != exact_visible(tris, None, W, H)
+    assert impl.last_stats["splits"] >= 1 and impl.last_stats["fallbacks"] == 0, impl.last_stats
+    assert not (wrong & ~edge_pixels(tris)).any(), np.argwhere(wrong).tolist()
+    assert edge_pixels(tris)[[1, 4, 7, 10], [10, 9, 8, 7]].all()
 
 
 @pytest.mark.parametrize("variant", SPLITTERS)
