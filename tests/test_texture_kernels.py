@@ -214,14 +214,18 @@ def _exact(Q8, A, Bw):
 @given(st.integers(1, 3 * B), st.integers(0, 2 ** 32 - 1))
 def test_fixed_point_blend_within_one_level_and_vector_equals_scalar(n, seed):
     """Random texels and weights: within one level of the correctly rounded exact
-    blend everywhere, equal to it on all but a few channels in a hundred; the
-    vector groups give the scalar code's bits (every n, so every remainder)."""
+    blend everywhere, and equal to it but on a rare channel: at most the rate
+    measured on 800,000 random channels (0.76%) plus six binomial standard
+    deviations and 6 (a fixed 2% bound failed on 8 of 384 channels, a tail the
+    'dev' profile drew); the vector groups give the scalar code's bits (every n,
+    so every remainder)."""
     rng = np.random.default_rng(seed)
     Q8 = rng.integers(0, 256, (2, 8 * n), dtype=np.uint8)
     A, Bw = rng.random(n, dtype=np.float32), rng.random(n, dtype=np.float32)
     got, want = _fixed(Q8, A, Bw), _exact(Q8, A, Bw)
     assert np.abs(got - want).max() <= 1
-    assert (got != want).mean() <= 0.02 or n < 64
+    expect = 0.0076 * got.size
+    assert (got != want).sum() <= expect + 6 * np.sqrt(expect) + 6, ((got != want).sum(), got.size)
     # the same samples one at a time: the scalar remainder alone
     one = np.concatenate([_fixed(Q8[:, 8 * k: 8 * k + 8], A[k: k + 1], Bw[k: k + 1]) for k in range(min(n, 40))])
     assert np.array_equal(one, got[: min(n, 40)])
