@@ -14,8 +14,9 @@ Rows: every registered variant through :func:`workbench.stages.shade.light`
 (references at the small size only, as the baseline row).  The Numba
 variants run on one thread and, at the full size, on two as well (the
 ``threads`` parameter; their kernel is bit-identical on any number of
-threads; batches under ``PARALLEL_MIN`` = 16,384 points run on one thread
-anyway, so the small size has no two-thread row).  Flat, Gouraud and Phong
+threads; batches under ``workbench.render3d._kernels.PARALLEL_MIN`` =
+16,384 points run on one thread anyway, so the small size has no two-thread
+row).  Flat, Gouraud and Phong
 share one kernel, so their rows measure the same work; toon adds the
 quantisation.  There is no peer row: no library we use lights points with
 the fixed-function Phong model.

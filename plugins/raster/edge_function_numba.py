@@ -135,12 +135,6 @@ from workbench.stages.raster import (Fragments3D, Scissor, Visibility, WindowTri
 from workbench_plugins.interp._kernels_numba import _lambda, to_u8
 from workbench_plugins.shade._lighting_numba import light_point, one_sun, sun_lighting  # noqa: F401
 
-#: Batches binned by one thread below this (each parallel region wakes and
-#: waits for every thread: on a busy machine that costs more than binning a
-#: few thousand triangles).  The value of
-#: ``workbench.render3d._kernels.PARALLEL_MIN`` (measured there).
-BIN_PARALLEL_MIN = 1 << 14
-
 #: resolve_image with a depth buffer writes interpolated colours as fragments
 #: are stored (immediate) for batches above this many triangles, else per
 #: tile after the tile is drawn (deferred: one colour per pixel whatever the
@@ -895,11 +889,11 @@ class Numba:
             sx = max(5, (width - 1).bit_length())
         ntx, nty = -(-width >> sx), -(-height >> sy)
         nthreads = numba.get_num_threads()
-        from workbench.render3d._kernels import threads_for
+        from workbench.render3d._kernels import PARALLEL_MIN, threads_for
 
         # one chunk on one thread: no parallel region whose second thread the OS may be slow to run
-        with threads_for(tris.n, BIN_PARALLEL_MIN):
-            start, items = _bin(box, ntx, nty, sx, sy, nthreads if tris.n >= BIN_PARALLEL_MIN else 1)
+        with threads_for(tris.n):  # batches under PARALLEL_MIN binned by one thread, in one chunk
+            start, items = _bin(box, ntx, nty, sx, sy, nthreads if tris.n >= PARALLEL_MIN else 1)
         return S, box, start, items, ntx, nty, sx, sy, nthreads
 
     def resolve(self, tris: WindowTriangles, scissor: Scissor, width: int, height: int,

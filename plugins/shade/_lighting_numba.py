@@ -4,7 +4,7 @@ Computes what :func:`workbench.stages.shade.lighting` computes (Angel &
 Shreiner 5.3, 5.4, 5.7: the Phong reflection model with distance
 attenuation, spotlights and an emissive term), for a whole batch of points
 in one ``prange`` loop (:func:`lighting_kernel`; batches under
-:data:`PARALLEL_MIN` points run it on one thread).  Each point's colour is
+``workbench.render3d._kernels.PARALLEL_MIN`` points run it on one thread).  Each point's colour is
 independent of the others, so the result has the same bits on any number
 of threads.  Per point and light, in the reference's order of operations:
 
@@ -84,13 +84,6 @@ TOLERANCE = 1e-12
 #: rather than by ``pow`` (not in toon mode, whose highlight threshold is
 #: decided on the reference's bits).
 POWER_BY_SQUARING_MAX = 128.0
-
-#: Batches smaller than this run on one thread: waking the thread pool costs
-#: more than it saves there (about 0.1 ms idle, more when other processes
-#: keep the cores busy).  The bits are the same either way.  The value of
-#: ``workbench.render3d._kernels.PARALLEL_MIN`` (measured there).
-PARALLEL_MIN = 1 << 14
-
 
 @numba.njit(cache=True, nogil=True)
 def first_bad_row(points, normals, material, n_materials):
@@ -434,10 +427,9 @@ def numba_lighting(points, normals, material, materials: Materials, lights: Ligh
         bad, what = first_bad_row(points, normals, material, materials.n)
         if bad >= 0:
             return None
-    threads = numba.get_num_threads()
-    if points.shape[0] < PARALLEL_MIN and threads > 1:
-        numba.set_num_threads(1)  # this thread's setting only; restored below
-    try:
+    from workbench.render3d._kernels import threads_for  # small batches on one thread
+
+    with threads_for(points.shape[0]):
         if diffuse_only:
             if sun_diffuse_kernel(points, normals, material, *arrays[:4], sun, out):
                 return None
@@ -445,9 +437,6 @@ def numba_lighting(points, normals, material, materials: Materials, lights: Ligh
             sun_lighting_kernel(points, normals, material, *arrays[:4], power_n, sun, out)
         else:
             lighting_kernel(points, normals, material, *arrays, out)
-    finally:
-        if numba.get_num_threads() != threads:
-            numba.set_num_threads(threads)
     return out
 
 
