@@ -137,7 +137,7 @@ def _float32_near_tie(seg, moved, major) -> bool:
     half-integer, for ``seg`` or its translate ``moved`` (whichever bound is larger):
     only there can either run leave the ideal pixel."""
     i0, j0, i1, j1 = (int(v) for v in seg)
-    x_major = abs(i1 - i0) >= abs(j1 - j0)
+    x_major = is_x_major(i0, j0, i1, j1)
     steps, d_minor = (abs(i1 - i0), j1 - j0) if x_major else (abs(j1 - j0), i1 - i0)
     t = abs(major - (i0 if x_major else j0))
     exact = (j0 if x_major else i0) + t * d_minor / max(steps, 1)
