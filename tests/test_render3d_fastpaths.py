@@ -220,15 +220,20 @@ def test_the_fused_path_is_taken_for_the_benchmark_chains():
     assert calls == [True] * 4
 
 
-def test_frames_kept_by_the_caller_are_never_overwritten():
-    r = Renderer(soup(5, 50, "gouraud", "off"), linear=False)
+@pytest.mark.parametrize("linear", [False, True])
+def test_frames_kept_by_the_caller_are_never_overwritten(linear):
+    # the image (and, linear, the float colour buffer) come from the renderer's pool too
+    r = Renderer(soup(5, 50, "gouraud", "off"), linear=linear)
     f1 = r.render()
-    keep = (f1.image.copy(), f1.visibility.tri.copy(), f1.triangles.xy.copy())
+    keep = (f1.image.copy(), f1.visibility.tri.copy(), f1.triangles.xy.copy(),
+            None if f1.colour is None else f1.colour.copy())
     r.plan.scene.objects[0].model = np.diag([0.5, 0.5, 0.5, 1.0])  # a different frame into the same renderer
     f2 = r.render()
-    assert not np.array_equal(f2.visibility.tri, keep[1])
+    assert not np.array_equal(f2.visibility.tri, keep[1]) and not np.array_equal(f2.image, keep[0])
     assert np.array_equal(f1.image, keep[0]) and np.array_equal(f1.visibility.tri, keep[1])
     assert np.array_equal(f1.triangles.xy, keep[2])
+    if linear:
+        assert np.array_equal(f1.colour, keep[3]) and not np.shares_memory(f1.colour, f2.colour)
 
 
 def test_buffer_pool_reuses_only_unreferenced_arrays():

@@ -536,7 +536,7 @@ class Renderer:
         fused = None  # raster, hsr and shading in one pass per tile when the chain allows (_fused_shading)
         if not (self.linear or exact_shading or p.post_passes):
             fused = _fused_shading(p, impl, wt, src_const, src_colour, src_material, src_vcol, materials, lights,
-                                   setup)
+                                   setup, pool)
         if fused is not None:
             vis, shown, fused = fused
         elif p.depth is not None or not getattr(impl["hsr"], "needs_depth_buffer", True):
@@ -552,14 +552,15 @@ class Renderer:
         # write the 8-bit frame buffer directly (the renderer's fast path, what `render` writes).
         linear = self.linear or exact_shading or p.post_passes
         background = np.asarray(sc.background, dtype=np.float64)
+        # frame-sized outputs from the pool: memory touched before, never an array an earlier Frame still holds
         if linear:
-            colour = np.empty((p.height, p.width, 3))
+            colour = pool.empty("colour", (p.height, p.width, 3))
             colour[:] = background
             target = colour.reshape(-1, 3)
             image = None
         else:
             colour = None
-            image = np.empty((p.height, p.width, 3), np.uint8)
+            image = fused if fused is not None else pool.empty("image", (p.height, p.width, 3), np.uint8)
             target = image.reshape(-1, 3)
         bg8 = to_image_reference(background.reshape(1, 1, 3))[0, 0]
         cs = _slice(attributes, "colour") if "colour" in dict(attributes) else None
@@ -1094,14 +1095,15 @@ def to_window(tris: ClipTriangles, viewport, cull_mode: str = "off") -> WindowTr
 
 
 def _fused_shading(p: Plan, impl, wt: WindowTriangles, src_const, src_colour, src_material, src_vcol,
-                   materials: Materials, lights: Lights, setup=None):
+                   materials: Materials, lights: Lights, setup=None, pool=None):
     """Rasterization, hidden-surface removal and the 8-bit frame buffer's
     write in one pass per tile, when the chain offers it: the raster
     variant's optional ``resolve_image`` (through the hsr variant's optional
     ``visible_image`` with a depth buffer), an interpolation variant with
     ``fused_perspective`` and, for per-fragment shading, a shade variant with
     ``lighting_arrays`` (no colour material, no bump maps); ``setup``: the
-    rasterizer's setup of ``wt`` when :func:`_merge_direct` made it.  Returns (vis,
+    rasterizer's setup of ``wt`` when :func:`_merge_direct` made it; ``pool``: the
+    renderer's ``BufferPool`` the image is taken from (else a fresh array).  Returns (vis,
     shown, image) with the bytes of the unfused path, or None when the chain
     has no fused path."""
     names = {n for n, _ in p.attributes}
@@ -1122,7 +1124,10 @@ def _fused_shading(p: Plan, impl, wt: WindowTriangles, src_const, src_colour, sr
         kw.update(colour_at=_slice(p.attributes, "colour").start)
     elif not src_const.all():
         return None
-    image = np.empty((p.height, p.width, 3), np.uint8)
+    # (a fresh 3 MB image each frame cost about 1.2 ms of page faults on the 1024^2 icosphere: malloc
+    # returns the heap's top to the system when the previous frame's image is freed)
+    shape = (p.height, p.width, 3)
+    image = np.empty(shape, np.uint8) if pool is None else pool.empty("image", shape, np.uint8)
     if p.depth is not None:
         fast = getattr(impl["hsr"], "visible_image", None)
         out = fast(wt, impl["raster"], p.scissor, p.width, p.height, p.depth, image, kw) if fast else None
