@@ -9,7 +9,8 @@
   test and the colour clamp where a triangle allows it (``_paint_rows``,
   ``_depth_colour_rows``) give the bytes of the unfused chain, with colours
   inside and beyond [0, 1], with and without a depth buffer, and with depths
-  near the range's ends.
+  near the range's ends; without a depth buffer the fused painter stores no
+  depths and ``Visibility.z`` computes the unfused chain's bits.
 """
 
 from __future__ import annotations
@@ -124,6 +125,9 @@ def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffus
     assert fused.visibility.tri.max() >= 0
     assert np.array_equal(fused.image, ref.image), f"{cull} {diffuse} {near} {far}"
     assert np.array_equal(fused.visibility.tri, ref.visibility.tri)
+    # the culled convex sphere has no depth buffer: the fused painter leaves its raw depths to
+    # Visibility.z, which computes the bits the unfused chain stored
+    assert fused.visibility.has_z == (cull == "off") and ref.visibility.has_z
     assert np.array_equal(fused.visibility.z, ref.visibility.z)
 
 

@@ -411,7 +411,8 @@ def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, de
                         zs = np.rint(zz * 16777215.0) if Q24 else _quantize(zz, code)  # (Q24: _quantize(zz, 1))
                     if not DEPTH or zs < fz[q]:
                         ft[q] = t
-                        fz[q] = zs
+                        if DEPTH:  # (the painter's raw depths are left to Visibility.z)
+                            fz[q] = zs
                         l0, l1, l2 = _lambda(w0, w1, w2, iw0, iw1, iw2, perspective)
                         v0 = l0 * a00 + l1 * a10 + l2 * a20
                         v1 = l0 * a01 + l1 * a11 + l2 * a21
@@ -453,7 +454,9 @@ def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, d
     colours a_kc).  Where :func:`_safe_depths_colours` shows that neither
     the depth-range test nor the colour clamp can fail, the loop runs
     without both (:func:`_span_rows`), the same bytes.  The 1024^2 culled
-    icosphere's fused kernel: 12.0 -> 10.4 ms on one thread."""
+    icosphere's fused kernel: 12.0 -> 10.4 ms on one thread.  No depth is
+    stored (``fz`` is not written): :meth:`EdgeFunctionNumba.resolve_image`
+    leaves the painter's raw depths to ``Visibility.z``."""
     s0, s1, s2 = dy0 * 256, dy1 * 256, dy2 * 256
     u0, u1, u2 = dx0 * 256, dx1 * 256, dx2 * 256
     zsafe, unit = _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22)
@@ -496,7 +499,8 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
                immediate, inv_w, attrs, perspective, source, const, colour8, background, colour_at, out, vid):
     """Clear the tile [X0, X1) x [Y0, Y1) of the flat buffers and draw the
     triangles items[k0:k1] into it in order, with the depth test (code
-    0..3) or the painter's last write (code -1).  ``immediate``: also write
+    0..3) or the painter's last write (code -1).  ``fz`` empty (painter
+    only): no depths are cleared or stored.  ``immediate``: also write
     each stored fragment's 8-bit colour into ``out`` (flat H W 3; the tile
     cleared to ``background``): the source's constant ``colour8`` or the
     colour attributes at ``colour_at`` interpolated with the fragment's
@@ -509,10 +513,12 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
     coordinates (x, y, z, 1/w) and ``attrs`` (V, 1, K), read at the
     triangle's vertices (the values a gathered batch holds)."""
     indexed = vid.shape[0] > 0
+    store_z = fz.shape[0] > 0  # else (the painter only) depths are left to Visibility.z
     for j in range(Y0, Y1):  # clear the tile: one contiguous run per array and row
         q0, q1 = j * width + X0, j * width + X1
         ft[q0:q1] = -1
-        fz[q0:q1] = clear
+        if store_z:
+            fz[q0:q1] = clear
         if want_b:
             fb[3 * q0:3 * q1] = 0.0
         if immediate:
@@ -602,7 +608,8 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
                                 fb[3 * q] = w0
                                 fb[3 * q + 1] = w1
                                 fb[3 * q + 2] = w2
-                            fz[q] = zs
+                            if store_z:
+                                fz[q] = zs
                             if immediate:
                                 if flat:
                                     out[3 * q], out[3 * q + 1], out[3 * q + 2] = r8, g8, b8
@@ -813,7 +820,7 @@ def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code
     (``z``, ``inv_w`` and ``attrs`` per vertex, see :func:`_draw_tile`),
     drawn immediate or lit (:func:`_shade_rows`), never by :func:`_shade_tile`."""
     height, width = vtri.shape
-    ft, fz = vtri.reshape(height * width), vz.reshape(height * width)
+    ft, fz = vtri.reshape(height * width), vz.reshape(vz.size)  # (vz empty: no depths stored)
     out = image.reshape(height * width * 3)
     fb = np.empty(0)
     for s in prange(nslots):
@@ -942,15 +949,19 @@ class Numba:
         vertices (no gathered (M, 3) arrays); otherwise its gathered arrays
         are used.
         Returns the
-        :class:`Visibility` :meth:`resolve` returns (barycentrics not stored);
-        the image has the bytes of the unfused chain.  Degenerate input: an
+        :class:`Visibility` :meth:`resolve` returns (barycentrics not stored;
+        without a depth test the raw depths not stored either, but computed,
+        the same bits, when ``Visibility.z`` is first read); the image has
+        the bytes of the unfused chain.  Degenerate input: an
         empty batch gives the background."""
         S, box, rs = (None, None, None) if setup is None else setup
         S, box, start, items, ntx, nty, sx, sy, nthreads = self._binned(tris, scissor, width, height, S, box)
         code = -1 if depth is None else depth.code
         clear = 1.0 if depth is None else depth_clear_value(code)
         vtri = self._pool.empty("tri", (height, width), np.int64)
-        vz = self._pool.empty("z", (height, width))
+        # without a depth test the raw depths are left to Visibility.z (computed if ever read):
+        # 8 MB less to clear and a store less per fragment
+        vz = self._pool.empty("z", (height, width)) if depth is not None else np.empty((0, 0))
         lit = lighting is not None
         immediate = not lit and (depth is None or tris.n > IMMEDIATE_MIN)
         vid = getattr(tris, "vertex_ids", None)
@@ -983,4 +994,4 @@ class Numba:
                                  np.ascontiguousarray(source_material, dtype=np.int64),
                                  np.ascontiguousarray(background, dtype=np.uint8), int(colour_at), int(eye_at),
                                  int(normal_at), lit, immediate, lighting, *one_sun(lighting), image, vid)
-        return Visibility(vtri, None, vz, tris)
+        return Visibility(vtri, None, vz if depth is not None else None, tris)

@@ -327,20 +327,43 @@ class Visibility:
     barycentrics are bit-identical to the rasterizer's: ``b_k = float(E_k) *
     (1 / |2A|)`` from the exact integer edge function E_k at the centre.
     Uncovered pixels have b = 0.
+
+    ``z`` may be left to be computed too (``z=None``, with ``tris``), for the
+    raw depths of a resolve without a depth test (the painter's last write,
+    nothing quantised): ``(b0 z0 + b1 z1) + b2 z2`` with the triangle's
+    window depths z_k at covered pixels, 1.0 (the clear value) elsewhere,
+    the rasterizer's expression in its order, so the same bits as a stored
+    ``z`` (the fused painter then writes only ``tri``: 8 of 40 bytes).
     """
 
-    __slots__ = ("tri", "_b", "z", "tris", "_setup")
+    __slots__ = ("tri", "_b", "_z", "tris", "_setup")
 
-    def __init__(self, tri: np.ndarray, b: np.ndarray | None, z: np.ndarray,
+    def __init__(self, tri: np.ndarray, b: np.ndarray | None, z: np.ndarray | None,
                  tris: "WindowTriangles | None" = None):
-        if b is None and tris is None:
-            raise InputError("visibility", "without barycentrics it needs the triangle batch to compute them")
-        self.tri, self._b, self.z, self.tris, self._setup = tri, b, z, tris, None
+        if (b is None or z is None) and tris is None:
+            raise InputError("visibility", "without barycentrics or depths it needs the triangle batch to "
+                             "compute them")
+        self.tri, self._b, self._z, self.tris, self._setup = tri, b, z, tris, None
+
+    @property
+    def z(self) -> np.ndarray:
+        if self._z is None:
+            self._z = raw_depths(self.tri, self.tris, self.b)
+        return self._z
+
+    @z.setter
+    def z(self, value: np.ndarray) -> None:
+        self._z = value
 
     @property
     def has_b(self) -> bool:
         """Whether the barycentrics are stored (else computed on first use)."""
         return self._b is not None
+
+    @property
+    def has_z(self) -> bool:
+        """Whether the depths are stored (else computed on first use)."""
+        return self._z is not None
 
     @property
     def b(self) -> np.ndarray:
@@ -373,7 +396,8 @@ class Visibility:
         return self.tri >= 0
 
     def __repr__(self) -> str:
-        return f"Visibility({self.tri.shape[1]}x{self.tri.shape[0]}, b {'stored' if self.has_b else 'lazy'})"
+        return (f"Visibility({self.tri.shape[1]}x{self.tri.shape[0]}, b {'stored' if self.has_b else 'lazy'}, "
+                f"z {'stored' if self.has_z else 'lazy'})")
 
 
 def barycentrics(tri2d: np.ndarray, tris: "WindowTriangles") -> np.ndarray:
@@ -387,6 +411,22 @@ def barycentrics(tri2d: np.ndarray, tris: "WindowTriangles") -> np.ndarray:
     jj, ii = np.nonzero(on)
     s, rs = Visibility(tri2d, out, tri2d, tris).edge_setup()
     out[jj, ii] = barycentrics_at(s, rs, tri2d[jj, ii], ii, jj)
+    return out
+
+
+def raw_depths(tri2d: np.ndarray, tris: "WindowTriangles", b: np.ndarray) -> np.ndarray:
+    """Unquantised depths (H, W) of the pixels showing triangle ``tri2d[j,
+    i]`` of ``tris`` with screen barycentrics ``b`` (H, W, 3): ``(b0 z0 +
+    b1 z1) + b2 z2`` with the triangle's window depths z_k, evaluated in the
+    rasterizer's order (no fused multiply-add), so the bits a painter's
+    resolve stores; 1.0 (the clear value) elsewhere.  O(H W)."""
+    out = np.ones(tri2d.shape)
+    on = tri2d >= 0
+    if not on.any():
+        return out
+    t = tri2d[on]
+    zt, bb = np.asarray(tris.z, dtype=np.float64)[t], b[on]
+    out[on] = (bb[:, 0] * zt[:, 0] + bb[:, 1] * zt[:, 1]) + bb[:, 2] * zt[:, 2]
     return out
 
 
