@@ -10,7 +10,9 @@
   ``_depth_colour_rows``) give the bytes of the unfused chain, with colours
   inside and beyond [0, 1], with and without a depth buffer, and with depths
   near the range's ends; without a depth buffer the fused painter stores no
-  depths and ``Visibility.z`` computes the unfused chain's bits.
+  depths and ``Visibility.z`` computes the unfused chain's bits; its
+  eight-centre loop (``_paint_rows8``) gives the unfused chain's bytes on
+  triangles of every size, up to the buffer's last pixel.
 """
 
 from __future__ import annotations
@@ -97,8 +99,8 @@ def test_buffer_pool_keeps_two_arrays_per_name():
     assert pool.empty("x", (8, 3), np.int32).dtype == np.int32
 
 
-def _sphere_scene(cull, diffuse, near, far, eye=2.5, size=(48, 40)):
-    m = icosphere(2)
+def _sphere_scene(cull, diffuse, near, far, eye=2.5, size=(48, 40), depth=2):
+    m = icosphere(depth)
     pos, tri = np.asarray(m.positions), np.asarray(m.triangles)
     nrm = pos / np.linalg.norm(pos, axis=1, keepdims=True)
     t = 1 / np.tan(np.radians(50) / 2)
@@ -129,6 +131,22 @@ def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffus
     # Visibility.z, which computes the bits the unfused chain stored
     assert fused.visibility.has_z == (cull == "off") and ref.visibility.has_z
     assert np.array_equal(fused.visibility.z, ref.visibility.z)
+
+
+@pytest.mark.parametrize("depth", [0, 1, 3])  # 20 big triangles (rows of many chunks) .. 1280 small ones
+@pytest.mark.parametrize("eye, size", [(2.5, (48, 40)), (1.3, (37, 29)), (1.2, (64, 64)), (4.0, (5, 3))])
+def test_eight_centre_painter_loop_gives_the_bytes_of_the_unfused_chain(depth, eye, size):
+    # the culled convex sphere takes _paint_rows8 (eight centres of a row per pass, masked stores): spans
+    # across chunk boundaries, boxes ending inside a chunk, a sphere filling the whole buffer (rows up to
+    # its last pixel, where a lane past the buffer would be out of bounds) and a tiny buffer
+    s = _sphere_scene("back", (0.8, 0.3, 0.2), 0.1, 10.0, eye=eye, size=size, depth=depth)
+    fused = Renderer(s, linear=False).render()
+    ref = Renderer(s, linear=True).render()
+    assert not fused.visibility.has_z and (fused.visibility.tri >= 0).any()
+    if eye < 1.25:
+        assert (fused.visibility.tri >= 0).all()  # the last pixel of the buffer is drawn too
+    assert np.array_equal(fused.image, ref.image)
+    assert np.array_equal(fused.visibility.tri, ref.visibility.tri)
 
 
 @pytest.mark.parametrize("specular", [0.0, 0.5])  # the diffuse-only kernel's own check, and first_bad_row's

@@ -80,7 +80,11 @@ loops without a depth buffer (:func:`_paint_rows`) and with one
 the depth-range test and the colour clamp where the triangle's vertex
 depths and colours show they cannot act: the culled icosphere's kernel 12.0
 -> 10.4 ms, the unculled one's 25.2 -> 23.2 ms (one thread), the same
-bytes.  Tried and dropped in that round: the span start computed exactly
+bytes.  The culled painter's loop then takes eight centres of a row per pass
+(:func:`_paint8`: explicit LLVM vectors, masked stores, no per-centre
+branch; :func:`_paint_rows8`): the 1024^2 culled icosphere's frame 15.0 ->
+12.6 ms on one thread (raster 11.5 -> 8.8), the same bytes.
+Tried and dropped in that round: the span start computed exactly
 from the left edges (a float estimate corrected by the integer edge
 functions: 11.8 ms, slower than scanning), coverage collected per
 triangle into buffers and shaded by a vectorised loop (12.2 ms: the
@@ -127,7 +131,10 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from numba import prange
+from llvmlite import ir
+from numba import prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from workbench.render3d._kernels import snap_box
 from workbench.stages.raster import (Fragments3D, Scissor, Visibility, WindowTriangles,
@@ -431,6 +438,149 @@ def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, de
         f2 += u2
 
 
+# -- eight centres of a row at once (the culled painter's loop) -----------------------------------------
+#
+# Most rows of a small triangle's box hold a span of 2-5 covered centres.  The scalar loop pays a branch
+# per centre and mispredicts where the span starts and ends; :func:`_paint8` evaluates eight consecutive
+# centres of a row as LLVM vectors (AVX-512: one register per quantity) and stores the covered ones with
+# masked stores, so a short span costs one pass and no per-centre branch.  Every lane computes exactly the
+# scalar expressions, in the same order, with no contraction: b_k = float(E_k) * r, q_k = b_k / w_k,
+# l_k = q_k * (1 / ((q0 + q1) + q2)), v = (l0 a0 + l1 a1) + l2 a2, rint(v * 255) (round half to even, as
+# np.rint); IEEE operations on vector lanes round as the scalar ones do, so the bytes are the same.
+
+_I1, _I8, _I32, _I64, _F64 = ir.IntType(1), ir.IntType(8), ir.IntType(32), ir.IntType(64), ir.DoubleType()
+
+
+def _lanes(idx):
+    """A shufflevector mask of i32 indices."""
+    return ir.Constant(ir.VectorType(_I32, len(idx)), [ir.Constant(_I32, int(x)) for x in idx])
+
+
+def _vector_name(vt) -> str:
+    e = vt.element
+    return f"v{vt.count}" + ("f64" if isinstance(e, ir.DoubleType) else f"i{e.width}")
+
+
+def _masked_store(builder, value, ptr, align: int, mask) -> None:
+    """llvm.masked.store of vector ``value`` at ``ptr``, lanes where ``mask``
+    (the intrinsic's name mangled for opaque or typed pointers, whichever
+    this llvmlite emits)."""
+    vt = value.type
+    pt = vt.as_pointer()
+    suffix = "p0" if getattr(pt, "is_opaque", False) else "p0" + _vector_name(vt)
+    fnty = ir.FunctionType(ir.VoidType(), [vt, pt, _I32, mask.type])
+    fn = cgutils.get_or_insert_function(builder.module, fnty, f"llvm.masked.store.{_vector_name(vt)}.{suffix}")
+    builder.call(fn, [value, builder.bitcast(ptr, pt), ir.Constant(_I32, align), mask])
+
+
+@intrinsic
+def _paint8(typingctx, e, steps, weights, t, ft, out, q, n):
+    """Centres q .. q + n - 1 (n <= 8) of one row for triangle ``t``, the
+    culled painter's fast loop (perspective weights, no depth, colours known
+    in [0, 1]): lane k's biased edge functions are ``e_j - k s_j`` (``e`` the
+    three at lane 0, ``steps`` (s_0, s_1, s_2, c_0, c_1, c_2): per-centre
+    steps and biases, int64); a lane is covered where all three are >= 0
+    and k < n.  Covered lanes get ``ft[q + k] = t`` and their three colour
+    bytes ``out[3 (q + k) ..]`` from ``weights`` (r = 1 / |2A|, 1/w_0..2,
+    the vertex colours a_jc row by row: 13 floats).  Returns the covered
+    lanes as a bit mask (bit k: lane k).  No bounds checks: the caller
+    guarantees that the n centres lie in ``ft`` and ``out``; lanes past n
+    are neither read nor written."""
+    if not (isinstance(e, types.UniTuple) and e.count == 3 and isinstance(e.dtype, types.Integer)
+            and isinstance(steps, types.UniTuple) and steps.count == 6 and isinstance(steps.dtype, types.Integer)
+            and isinstance(weights, types.UniTuple) and weights.count == 13
+            and isinstance(weights.dtype, types.Float) and isinstance(ft, types.Array) and ft.ndim == 1
+            and ft.dtype == types.int64 and isinstance(out, types.Array) and out.ndim == 1
+            and out.dtype == types.uint8 and all(isinstance(x, types.Integer) for x in (t, q, n))):
+        return None
+    sig = types.int64(e, steps, weights, t, ft, out, q, n)
+
+    def codegen(context, builder, signature, args):
+        e_, steps_, weights_, t_, ft_, out_, q_, n_ = args
+        te, tst, tw, tt, tft, tout, tq, tn = signature.args
+        fta, outa = context.make_array(tft)(context, builder, ft_), context.make_array(tout)(context, builder, out_)
+        V8I, V8F = ir.VectorType(_I64, 8), ir.VectorType(_F64, 8)
+
+        def splat(x, vt):
+            v = builder.insert_element(ir.Constant(vt, ir.Undefined), x, ir.Constant(_I32, 0))
+            return builder.shuffle_vector(v, ir.Constant(vt, ir.Undefined), _lanes([0] * vt.count))
+
+        def item(tup, k, ty, to):
+            return context.cast(builder, builder.extract_value(tup, k), ty.dtype, to)
+
+        lane = ir.Constant(V8I, [ir.Constant(_I64, k) for k in range(8)])
+        ev = [builder.sub(splat(item(e_, k, te, types.int64), V8I),
+                          builder.mul(splat(item(steps_, k, tst, types.int64), V8I), lane)) for k in range(3)]
+        covered = builder.icmp_signed(">=", builder.or_(builder.or_(ev[0], ev[1]), ev[2]), ir.Constant(V8I, None))
+        inside = builder.icmp_signed("<", lane, splat(context.cast(builder, n_, tn, types.int64), V8I))
+        mask = builder.and_(covered, inside)
+        bits = builder.zext(builder.bitcast(mask, _I8), _I64)
+        with builder.if_then(builder.icmp_unsigned("!=", bits, ir.Constant(_I64, 0)), likely=True):
+            w = [item(weights_, k, tw, types.float64) for k in range(13)]
+            qk = []
+            for k in range(3):  # b_k = float(E_k) r, E_k = e_k - c_k; q_k = b_k / w_k
+                b = builder.fmul(builder.sitofp(builder.sub(ev[k], splat(item(steps_, 3 + k, tst, types.int64), V8I)),
+                                                V8F), splat(w[0], V8F))
+                qk.append(builder.fmul(b, splat(w[1 + k], V8F)))
+            one = ir.Constant(V8F, [ir.Constant(_F64, 1.0)] * 8)
+            rr = builder.fdiv(one, builder.fadd(builder.fadd(qk[0], qk[1]), qk[2]))
+            lk = [builder.fmul(x, rr) for x in qk]
+            rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
+            c255 = ir.Constant(V8F, [ir.Constant(_F64, 255.0)] * 8)
+            chan = []
+            for c in range(3):
+                v = builder.fadd(builder.fadd(builder.fmul(lk[0], splat(w[4 + c], V8F)),
+                                              builder.fmul(lk[1], splat(w[7 + c], V8F))),
+                                 builder.fmul(lk[2], splat(w[10 + c], V8F)))
+                x = builder.call(rint, [builder.fmul(v, c255)])
+                chan.append(builder.trunc(builder.fptosi(x, ir.VectorType(_I32, 8)), ir.VectorType(_I8, 8)))
+            qq = context.cast(builder, q_, tq, types.int64)
+            _masked_store(builder, splat(context.cast(builder, t_, tt, types.int64), V8I),
+                          builder.gep(fta.data, [qq]), 8, mask)
+            rg = builder.shuffle_vector(chan[0], chan[1], _lanes(range(16)))
+            b16 = builder.shuffle_vector(chan[2], ir.Constant(ir.VectorType(_I8, 8), None), _lanes(range(16)))
+            # byte 3 k + c of the run is channel c of lane k (16 + k: the blue vector's lane k)
+            rgb = builder.shuffle_vector(rg, b16, _lanes([(m % 3) * 8 + m // 3 for m in range(24)] + [0] * 8))
+            m32 = builder.shuffle_vector(mask, ir.Constant(ir.VectorType(_I1, 8), None),
+                                         _lanes([m // 3 for m in range(24)] + [8] * 8))  # (8: a false lane)
+            _masked_store(builder, rgb, builder.gep(outa.data, [builder.mul(qq, ir.Constant(_I64, 3))]), 1, m32)
+        return bits
+
+    return sig, codegen
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _paint_rows8(t, i0, i1, j0, j1, width, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2, weights, ft, out):
+    """:func:`_span_rows` for the culled painter's fast case (no depth test,
+    no depth-range test, no clamp, perspective weights), eight centres of a
+    row at a time (:func:`_paint8`): the same stores, so the same bits.  A
+    row ends at the first chunk whose covered lanes stop before its last
+    valid lane, or at the first empty chunk after a covered one (a convex
+    triangle covers one run of centres per row)."""
+    steps = (s0, s1, s2, c0, c1, c2)
+    for j in range(j0, j1):
+        e0, e1, e2 = f0, f1, f2
+        seen = False
+        qb = j * width
+        i = i0
+        while i < i1:
+            n = min(8, i1 - i)
+            bits = _paint8((e0, e1, e2), steps, weights, t, ft, out, qb + i, n)
+            if bits != 0:
+                seen = True
+                if (bits >> (n - 1)) & 1 == 0:
+                    break  # the run ended inside this chunk
+            elif seen:
+                break
+            e0 -= 8 * s0
+            e1 -= 8 * s1
+            e2 -= 8 * s2
+            i += 8
+        f0 += u0
+        f1 += u1
+        f2 += u2
+
+
 @numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22):
     """(zsafe, unit): every vertex depth strictly inside (0, 1), so the
@@ -463,7 +613,8 @@ def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, d
     E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
     A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
     if zsafe and unit and perspective:
-        _span_rows(False, True, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, True, A, ft, fz, out)
+        _paint_rows8(t, i0, i1, j0, j1, width, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
+                     (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22), ft, out)
     else:
         _span_rows(False, False, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, perspective, A, ft, fz, out)
 
