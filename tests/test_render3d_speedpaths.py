@@ -10,12 +10,15 @@
   ``_depth_colour_rows``) give the bytes of the unfused chain, with colours
   inside and beyond [0, 1], with and without a depth buffer, and with depths
   near the range's ends; without a depth buffer the fused painter stores no
-  depths and ``Visibility.z`` computes the unfused chain's bits; its
-  eight-centre loop (``_paint_rows8``) gives the unfused chain's bytes on
-  triangles of every size, up to the buffer's last pixel.
+  depths and ``Visibility.z`` computes the unfused chain's bits; the
+  eight-centre loops (``_paint_rows8``, and ``_depth_rows8`` with each depth
+  precision) give the unfused chain's bytes and depths on triangles of
+  every size, up to the buffer's last pixel.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -133,20 +136,42 @@ def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffus
     assert np.array_equal(fused.visibility.z, ref.visibility.z)
 
 
+@pytest.mark.parametrize("cull, precision", [("back", None), ("off", "fixed24"), ("off", "fixed16"),
+                                              ("off", "float32"), ("off", "float64")])
 @pytest.mark.parametrize("depth", [0, 1, 3])  # 20 big triangles (rows of many chunks) .. 1280 small ones
 @pytest.mark.parametrize("eye, size", [(2.5, (48, 40)), (1.3, (37, 29)), (1.2, (64, 64)), (4.0, (5, 3))])
-def test_eight_centre_painter_loop_gives_the_bytes_of_the_unfused_chain(depth, eye, size):
-    # the culled convex sphere takes _paint_rows8 (eight centres of a row per pass, masked stores): spans
-    # across chunk boundaries, boxes ending inside a chunk, a sphere filling the whole buffer (rows up to
-    # its last pixel, where a lane past the buffer would be out of bounds) and a tiny buffer
-    s = _sphere_scene("back", (0.8, 0.3, 0.2), 0.1, 10.0, eye=eye, size=size, depth=depth)
+def test_eight_centre_loops_give_the_bytes_of_the_unfused_chain(depth, eye, size, cull, precision):
+    # the culled convex sphere takes _paint_rows8 (eight centres of a row per pass, masked stores), the
+    # unculled one the depth-tested _depth_rows8 (back faces drawn too, half of them failing the z-test):
+    # spans across chunk boundaries, boxes ending inside a chunk, a sphere filling the whole buffer (rows
+    # up to its last pixel, where a lane past the buffer would be out of bounds) and a tiny buffer
+    s = _sphere_scene(cull, (0.8, 0.3, 0.2), 0.1, 10.0, eye=eye, size=size, depth=depth)
+    if precision:
+        s.depth_precision = precision
     fused = Renderer(s, linear=False).render()
     ref = Renderer(s, linear=True).render()
-    assert not fused.visibility.has_z and (fused.visibility.tri >= 0).any()
+    assert fused.visibility.has_z == (cull == "off") and (fused.visibility.tri >= 0).any()
     if eye < 1.25:
         assert (fused.visibility.tri >= 0).all()  # the last pixel of the buffer is drawn too
     assert np.array_equal(fused.image, ref.image)
     assert np.array_equal(fused.visibility.tri, ref.visibility.tri)
+    assert np.array_equal(fused.visibility.z, ref.visibility.z)
+
+
+@pytest.mark.parametrize("precision", ["fixed24", "fixed16", "float32", "float64"])
+def test_eight_centre_depth_loop_keeps_the_earlier_fragment_on_exact_ties(precision):
+    # z-fighting: the same sphere twice, in another colour; every depth ties exactly, so the z-test
+    # ("less") keeps the first object's fragments everywhere, as the unfused chain does
+    s = _sphere_scene("off", (0.8, 0.3, 0.2), 0.1, 10.0, size=(40, 32), depth=1)
+    first = s.objects[0]
+    s.objects.append(dataclasses.replace(first, material=dataclasses.replace(first.material, diffuse=(0.1, 0.9, 0.4))))
+    s.depth_precision = precision
+    fused = Renderer(s, linear=False).render()
+    ref = Renderer(s, linear=True).render()
+    n_first = len(first.mesh.triangles)
+    shown = np.asarray(fused.triangles.source)[fused.visibility.tri[fused.visibility.tri >= 0]]
+    assert shown.size and (shown < n_first).all(), "a later coplanar fragment won a tie"
+    assert np.array_equal(fused.image, ref.image) and np.array_equal(fused.visibility.tri, ref.visibility.tri)
 
 
 @pytest.mark.parametrize("specular", [0.0, 0.5])  # the diffuse-only kernel's own check, and first_bad_row's

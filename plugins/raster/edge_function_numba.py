@@ -83,7 +83,11 @@ depths and colours show they cannot act: the culled icosphere's kernel 12.0
 bytes.  The culled painter's loop then takes eight centres of a row per pass
 (:func:`_paint8`: explicit LLVM vectors, masked stores, no per-centre
 branch; :func:`_paint_rows8`): the 1024^2 culled icosphere's frame 15.0 ->
-12.6 ms on one thread (raster 11.5 -> 8.8), the same bytes.
+12.6 ms on one thread (raster 11.5 -> 8.8), the same bytes; the
+depth-tested immediate loop likewise (:func:`_depth8`, the z-test on the
+lanes with a masked load; :func:`_depth_rows8`): the unculled icosphere's
+frame 1.1-1.4x faster in paired processes (one thread, a loaded host), the
+1M-triangle terrain unchanged (its boxes are mostly below ``DEPTH_ROWS_MIN``).
 Tried and dropped in that round: the span start computed exactly
 from the left edges (a float estimate corrected by the integer edge
 functions: 11.8 ms, slower than scanning), coverage collected per
@@ -473,6 +477,107 @@ def _masked_store(builder, value, ptr, align: int, mask) -> None:
     builder.call(fn, [value, builder.bitcast(ptr, pt), ir.Constant(_I32, align), mask])
 
 
+def _masked_load(builder, ptr, align: int, mask, passthru):
+    """llvm.masked.load of a vector like ``passthru`` at ``ptr``: lanes where
+    ``mask``, ``passthru``'s elsewhere (nothing is read there)."""
+    vt = passthru.type
+    pt = vt.as_pointer()
+    suffix = "p0" if getattr(pt, "is_opaque", False) else "p0" + _vector_name(vt)
+    fnty = ir.FunctionType(vt, [pt, _I32, mask.type, vt])
+    fn = cgutils.get_or_insert_function(builder.module, fnty, f"llvm.masked.load.{_vector_name(vt)}.{suffix}")
+    return builder.call(fn, [builder.bitcast(ptr, pt), ir.Constant(_I32, align), mask, passthru])
+
+
+def _int_tuple(x, count: int) -> bool:
+    return isinstance(x, types.UniTuple) and x.count == count and isinstance(x.dtype, types.Integer)
+
+
+def _flat_array(x, dtype) -> bool:
+    return isinstance(x, types.Array) and x.ndim == 1 and x.dtype == dtype
+
+
+def _chunk8_codegen(depth: bool):
+    """Code generation of :func:`_paint8` (``depth`` False) and
+    :func:`_depth8` (True): the arguments (e, steps, weights, t, ft, [fz,]
+    out, q, n, [code])."""
+    def codegen(context, builder, signature, args):
+        if depth:
+            e_, steps_, weights_, t_, ft_, fz_, out_, q_, n_, code_ = args
+            te, tst, tw, tt, tft, tfz, tout, tq, tn, tcode = signature.args
+        else:
+            e_, steps_, weights_, t_, ft_, out_, q_, n_ = args
+            te, tst, tw, tt, tft, tout, tq, tn = signature.args
+        fta, outa = context.make_array(tft)(context, builder, ft_), context.make_array(tout)(context, builder, out_)
+        V8I, V8F = ir.VectorType(_I64, 8), ir.VectorType(_F64, 8)
+
+        def splat(x, vt):
+            v = builder.insert_element(ir.Constant(vt, ir.Undefined), x, ir.Constant(_I32, 0))
+            return builder.shuffle_vector(v, ir.Constant(vt, ir.Undefined), _lanes([0] * vt.count))
+
+        def const(x):
+            return ir.Constant(V8F, [ir.Constant(_F64, x)] * 8)
+
+        def item(tup, k, ty, to):
+            return context.cast(builder, builder.extract_value(tup, k), ty.dtype, to)
+
+        lane = ir.Constant(V8I, [ir.Constant(_I64, k) for k in range(8)])
+        ev = [builder.sub(splat(item(e_, k, te, types.int64), V8I),
+                          builder.mul(splat(item(steps_, k, tst, types.int64), V8I), lane)) for k in range(3)]
+        covered = builder.icmp_signed(">=", builder.or_(builder.or_(ev[0], ev[1]), ev[2]), ir.Constant(V8I, None))
+        inside = builder.icmp_signed("<", lane, splat(context.cast(builder, n_, tn, types.int64), V8I))
+        mask = builder.and_(covered, inside)
+        bits = builder.zext(builder.bitcast(mask, _I8), _I64)
+        with builder.if_then(builder.icmp_unsigned("!=", bits, ir.Constant(_I64, 0)), likely=True):
+            w = [item(weights_, k, tw, types.float64) for k in range(tw.count)]
+            qq = context.cast(builder, q_, tq, types.int64)
+            bk = []
+            for k in range(3):  # b_k = float(E_k) r with E_k = e_k - c_k
+                bk.append(builder.fmul(builder.sitofp(
+                    builder.sub(ev[k], splat(item(steps_, 3 + k, tst, types.int64), V8I)), V8F), splat(w[0], V8F)))
+            store = mask
+            if depth:  # (b0 z0 + b1 z1) + b2 z2, quantised by the code, the z-test "less"
+                zz = builder.fadd(builder.fadd(builder.fmul(bk[0], splat(w[13], V8F)),
+                                               builder.fmul(bk[1], splat(w[14], V8F))),
+                                  builder.fmul(bk[2], splat(w[15], V8F)))
+                rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
+                code = context.cast(builder, code_, tcode, types.int64)
+                z24 = builder.call(rint, [builder.fmul(zz, const(16777215.0))])
+                z16 = builder.call(rint, [builder.fmul(zz, const(65535.0))])
+                z32 = builder.fpext(builder.fptrunc(zz, ir.VectorType(ir.FloatType(), 8)), V8F)
+                zs = builder.select(builder.icmp_signed("==", code, ir.Constant(_I64, 1)), z24,
+                                    builder.select(builder.icmp_signed("==", code, ir.Constant(_I64, 2)), z16,
+                                                   builder.select(builder.icmp_signed("==", code, ir.Constant(_I64, 0)),
+                                                                  z32, zz)))
+                fza = context.make_array(tfz)(context, builder, fz_)
+                zptr = builder.gep(fza.data, [qq])
+                old = _masked_load(builder, zptr, 8, mask, const(0.0))
+                store = builder.and_(mask, builder.fcmp_ordered("<", zs, old))
+                _masked_store(builder, zs, zptr, 8, store)
+            qk = [builder.fmul(bk[k], splat(w[1 + k], V8F)) for k in range(3)]  # q_k = b_k / w_k
+            rr = builder.fdiv(const(1.0), builder.fadd(builder.fadd(qk[0], qk[1]), qk[2]))
+            lk = [builder.fmul(x, rr) for x in qk]
+            rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
+            chan = []
+            for c in range(3):
+                v = builder.fadd(builder.fadd(builder.fmul(lk[0], splat(w[4 + c], V8F)),
+                                              builder.fmul(lk[1], splat(w[7 + c], V8F))),
+                                 builder.fmul(lk[2], splat(w[10 + c], V8F)))
+                x = builder.call(rint, [builder.fmul(v, const(255.0))])
+                chan.append(builder.trunc(builder.fptosi(x, ir.VectorType(_I32, 8)), ir.VectorType(_I8, 8)))
+            _masked_store(builder, splat(context.cast(builder, t_, tt, types.int64), V8I),
+                          builder.gep(fta.data, [qq]), 8, store)
+            rg = builder.shuffle_vector(chan[0], chan[1], _lanes(range(16)))
+            b16 = builder.shuffle_vector(chan[2], ir.Constant(ir.VectorType(_I8, 8), None), _lanes(range(16)))
+            # byte 3 k + c of the run is channel c of lane k (16 + k: the blue vector's lane k)
+            rgb = builder.shuffle_vector(rg, b16, _lanes([(m % 3) * 8 + m // 3 for m in range(24)] + [0] * 8))
+            m32 = builder.shuffle_vector(store, ir.Constant(ir.VectorType(_I1, 8), None),
+                                         _lanes([m // 3 for m in range(24)] + [8] * 8))  # (8: a false lane)
+            _masked_store(builder, rgb, builder.gep(outa.data, [builder.mul(qq, ir.Constant(_I64, 3))]), 1, m32)
+        return bits
+
+    return codegen
+
+
 @intrinsic
 def _paint8(typingctx, e, steps, weights, t, ft, out, q, n):
     """Centres q .. q + n - 1 (n <= 8) of one row for triangle ``t``, the
@@ -486,67 +591,58 @@ def _paint8(typingctx, e, steps, weights, t, ft, out, q, n):
     lanes as a bit mask (bit k: lane k).  No bounds checks: the caller
     guarantees that the n centres lie in ``ft`` and ``out``; lanes past n
     are neither read nor written."""
-    if not (isinstance(e, types.UniTuple) and e.count == 3 and isinstance(e.dtype, types.Integer)
-            and isinstance(steps, types.UniTuple) and steps.count == 6 and isinstance(steps.dtype, types.Integer)
-            and isinstance(weights, types.UniTuple) and weights.count == 13
-            and isinstance(weights.dtype, types.Float) and isinstance(ft, types.Array) and ft.ndim == 1
-            and ft.dtype == types.int64 and isinstance(out, types.Array) and out.ndim == 1
-            and out.dtype == types.uint8 and all(isinstance(x, types.Integer) for x in (t, q, n))):
+    if not (_int_tuple(e, 3) and _int_tuple(steps, 6) and isinstance(weights, types.UniTuple)
+            and weights.count == 13 and isinstance(weights.dtype, types.Float) and _flat_array(ft, types.int64)
+            and _flat_array(out, types.uint8) and all(isinstance(x, types.Integer) for x in (t, q, n))):
         return None
-    sig = types.int64(e, steps, weights, t, ft, out, q, n)
+    return types.int64(e, steps, weights, t, ft, out, q, n), _chunk8_codegen(False)
 
-    def codegen(context, builder, signature, args):
-        e_, steps_, weights_, t_, ft_, out_, q_, n_ = args
-        te, tst, tw, tt, tft, tout, tq, tn = signature.args
-        fta, outa = context.make_array(tft)(context, builder, ft_), context.make_array(tout)(context, builder, out_)
-        V8I, V8F = ir.VectorType(_I64, 8), ir.VectorType(_F64, 8)
 
-        def splat(x, vt):
-            v = builder.insert_element(ir.Constant(vt, ir.Undefined), x, ir.Constant(_I32, 0))
-            return builder.shuffle_vector(v, ir.Constant(vt, ir.Undefined), _lanes([0] * vt.count))
+@intrinsic
+def _depth8(typingctx, e, steps, weights, t, ft, fz, out, q, n, code):
+    """:func:`_paint8` with the z-test (the depth-tested loop where the
+    triangle's depths and colours allow the fast form): ``weights`` gains
+    the vertex depths z_0..2 (16 floats); a covered lane's depth ``(b0 z0 +
+    b1 z1) + b2 z2`` quantised by ``code`` (0 float32, 1 24-bit, 2 16-bit,
+    3 float64, as :func:`_quantize`) is stored with its id and colour where
+    it is less than ``fz[q + k]`` (read only at covered lanes).  Returns the
+    covered lanes (not the passing ones) as a bit mask."""
+    if not (_int_tuple(e, 3) and _int_tuple(steps, 6) and isinstance(weights, types.UniTuple)
+            and weights.count == 16 and isinstance(weights.dtype, types.Float) and _flat_array(ft, types.int64)
+            and _flat_array(fz, types.float64) and _flat_array(out, types.uint8)
+            and all(isinstance(x, types.Integer) for x in (t, q, n, code))):
+        return None
+    return types.int64(e, steps, weights, t, ft, fz, out, q, n, code), _chunk8_codegen(True)
 
-        def item(tup, k, ty, to):
-            return context.cast(builder, builder.extract_value(tup, k), ty.dtype, to)
 
-        lane = ir.Constant(V8I, [ir.Constant(_I64, k) for k in range(8)])
-        ev = [builder.sub(splat(item(e_, k, te, types.int64), V8I),
-                          builder.mul(splat(item(steps_, k, tst, types.int64), V8I), lane)) for k in range(3)]
-        covered = builder.icmp_signed(">=", builder.or_(builder.or_(ev[0], ev[1]), ev[2]), ir.Constant(V8I, None))
-        inside = builder.icmp_signed("<", lane, splat(context.cast(builder, n_, tn, types.int64), V8I))
-        mask = builder.and_(covered, inside)
-        bits = builder.zext(builder.bitcast(mask, _I8), _I64)
-        with builder.if_then(builder.icmp_unsigned("!=", bits, ir.Constant(_I64, 0)), likely=True):
-            w = [item(weights_, k, tw, types.float64) for k in range(13)]
-            qk = []
-            for k in range(3):  # b_k = float(E_k) r, E_k = e_k - c_k; q_k = b_k / w_k
-                b = builder.fmul(builder.sitofp(builder.sub(ev[k], splat(item(steps_, 3 + k, tst, types.int64), V8I)),
-                                                V8F), splat(w[0], V8F))
-                qk.append(builder.fmul(b, splat(w[1 + k], V8F)))
-            one = ir.Constant(V8F, [ir.Constant(_F64, 1.0)] * 8)
-            rr = builder.fdiv(one, builder.fadd(builder.fadd(qk[0], qk[1]), qk[2]))
-            lk = [builder.fmul(x, rr) for x in qk]
-            rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
-            c255 = ir.Constant(V8F, [ir.Constant(_F64, 255.0)] * 8)
-            chan = []
-            for c in range(3):
-                v = builder.fadd(builder.fadd(builder.fmul(lk[0], splat(w[4 + c], V8F)),
-                                              builder.fmul(lk[1], splat(w[7 + c], V8F))),
-                                 builder.fmul(lk[2], splat(w[10 + c], V8F)))
-                x = builder.call(rint, [builder.fmul(v, c255)])
-                chan.append(builder.trunc(builder.fptosi(x, ir.VectorType(_I32, 8)), ir.VectorType(_I8, 8)))
-            qq = context.cast(builder, q_, tq, types.int64)
-            _masked_store(builder, splat(context.cast(builder, t_, tt, types.int64), V8I),
-                          builder.gep(fta.data, [qq]), 8, mask)
-            rg = builder.shuffle_vector(chan[0], chan[1], _lanes(range(16)))
-            b16 = builder.shuffle_vector(chan[2], ir.Constant(ir.VectorType(_I8, 8), None), _lanes(range(16)))
-            # byte 3 k + c of the run is channel c of lane k (16 + k: the blue vector's lane k)
-            rgb = builder.shuffle_vector(rg, b16, _lanes([(m % 3) * 8 + m // 3 for m in range(24)] + [0] * 8))
-            m32 = builder.shuffle_vector(mask, ir.Constant(ir.VectorType(_I1, 8), None),
-                                         _lanes([m // 3 for m in range(24)] + [8] * 8))  # (8: a false lane)
-            _masked_store(builder, rgb, builder.gep(outa.data, [builder.mul(qq, ir.Constant(_I64, 3))]), 1, m32)
-        return bits
-
-    return sig, codegen
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _depth_rows8(t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2, weights,
+                 ft, fz, out):
+    """:func:`_paint_rows8` with the z-test (:func:`_depth8`): the depth-tested
+    immediate loop's fast case (depths strictly inside (0, 1), colours in
+    [0, 1], perspective weights), the same stores, so the same bits."""
+    steps = (s0, s1, s2, c0, c1, c2)
+    for j in range(j0, j1):
+        e0, e1, e2 = f0, f1, f2
+        seen = False
+        qb = j * width
+        i = i0
+        while i < i1:
+            n = min(8, i1 - i)
+            bits = _depth8((e0, e1, e2), steps, weights, t, ft, fz, out, qb + i, n, code)
+            if bits != 0:
+                seen = True
+                if (bits >> (n - 1)) & 1 == 0:
+                    break  # the run ended inside this chunk
+            elif seen:
+                break
+            e0 -= 8 * s0
+            e1 -= 8 * s1
+            e2 -= 8 * s2
+            i += 8
+        f0 += u0
+        f1 += u1
+        f2 += u2
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -637,8 +733,9 @@ def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1
     zsafe, unit = _safe_depths_colours(z0, z1, z2, a00, a01, a02, a10, a11, a12, a20, a21, a22)
     E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
     A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
-    if zsafe and unit and code == 1 and perspective:
-        _span_rows(True, True, True, t, i0, i1, j0, j1, width, 1, E, C, Z, W, True, A, ft, fz, out)
+    if zsafe and unit and perspective:
+        _depth_rows8(t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
+                     (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22, z0, z1, z2), ft, fz, out)
     elif zsafe and unit:
         _span_rows(True, True, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
     else:
