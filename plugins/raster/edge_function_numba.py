@@ -553,26 +553,33 @@ def _chunk8_codegen(depth: bool):
                 old = _masked_load(builder, zptr, 8, mask, const(0.0))
                 store = builder.and_(mask, builder.fcmp_ordered("<", zs, old))
                 _masked_store(builder, zs, zptr, 8, store)
-            qk = [builder.fmul(bk[k], splat(w[1 + k], V8F)) for k in range(3)]  # q_k = b_k / w_k
-            rr = builder.fdiv(const(1.0), builder.fadd(builder.fadd(qk[0], qk[1]), qk[2]))
-            lk = [builder.fmul(x, rr) for x in qk]
-            rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
-            chan = []
-            for c in range(3):
-                v = builder.fadd(builder.fadd(builder.fmul(lk[0], splat(w[4 + c], V8F)),
-                                              builder.fmul(lk[1], splat(w[7 + c], V8F))),
-                                 builder.fmul(lk[2], splat(w[10 + c], V8F)))
-                x = builder.call(rint, [builder.fmul(v, const(255.0))])
-                chan.append(builder.trunc(builder.fptosi(x, ir.VectorType(_I32, 8)), ir.VectorType(_I8, 8)))
-            _masked_store(builder, splat(context.cast(builder, t_, tt, types.int64), V8I),
-                          builder.gep(fta.data, [qq]), 8, store)
-            rg = builder.shuffle_vector(chan[0], chan[1], _lanes(range(16)))
-            b16 = builder.shuffle_vector(chan[2], ir.Constant(ir.VectorType(_I8, 8), None), _lanes(range(16)))
-            # byte 3 k + c of the run is channel c of lane k (16 + k: the blue vector's lane k)
-            rgb = builder.shuffle_vector(rg, b16, _lanes([(m % 3) * 8 + m // 3 for m in range(24)] + [0] * 8))
-            m32 = builder.shuffle_vector(store, ir.Constant(ir.VectorType(_I1, 8), None),
-                                         _lanes([m // 3 for m in range(24)] + [8] * 8))  # (8: a false lane)
-            _masked_store(builder, rgb, builder.gep(outa.data, [builder.mul(qq, ir.Constant(_I64, 3))]), 1, m32)
+            def shade_and_store(store):  # the lanes' colours, then the stores where ``store``
+                qk = [builder.fmul(bk[k], splat(w[1 + k], V8F)) for k in range(3)]  # q_k = b_k / w_k
+                rr = builder.fdiv(const(1.0), builder.fadd(builder.fadd(qk[0], qk[1]), qk[2]))
+                lk = [builder.fmul(x, rr) for x in qk]
+                rint = cgutils.get_or_insert_function(builder.module, ir.FunctionType(V8F, [V8F]), "llvm.rint.v8f64")
+                chan = []
+                for c in range(3):
+                    v = builder.fadd(builder.fadd(builder.fmul(lk[0], splat(w[4 + c], V8F)),
+                                                  builder.fmul(lk[1], splat(w[7 + c], V8F))),
+                                     builder.fmul(lk[2], splat(w[10 + c], V8F)))
+                    x = builder.call(rint, [builder.fmul(v, const(255.0))])
+                    chan.append(builder.trunc(builder.fptosi(x, ir.VectorType(_I32, 8)), ir.VectorType(_I8, 8)))
+                _masked_store(builder, splat(context.cast(builder, t_, tt, types.int64), V8I),
+                              builder.gep(fta.data, [qq]), 8, store)
+                rg = builder.shuffle_vector(chan[0], chan[1], _lanes(range(16)))
+                b16 = builder.shuffle_vector(chan[2], ir.Constant(ir.VectorType(_I8, 8), None), _lanes(range(16)))
+                # byte 3 k + c of the run is channel c of lane k (16 + k: the blue vector's lane k)
+                rgb = builder.shuffle_vector(rg, b16, _lanes([(m % 3) * 8 + m // 3 for m in range(24)] + [0] * 8))
+                m32 = builder.shuffle_vector(store, ir.Constant(ir.VectorType(_I1, 8), None),
+                                             _lanes([m // 3 for m in range(24)] + [8] * 8))  # (8: a false lane)
+                _masked_store(builder, rgb, builder.gep(outa.data, [builder.mul(qq, ir.Constant(_I64, 3))]), 1, m32)
+
+            if depth:  # every lane behind what is stored (a back face drawn late): no colours
+                with builder.if_then(builder.icmp_unsigned("!=", builder.bitcast(store, _I8), ir.Constant(_I8, 0))):
+                    shade_and_store(store)
+            else:
+                shade_and_store(store)
         return bits
 
     return codegen
