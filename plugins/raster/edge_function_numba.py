@@ -20,8 +20,9 @@ batches:
   by default full-width bands of ``2**BAND_SHIFT = 32`` rows (two passes:
   count per tile, prefix sum, fill in triangle order; the batch is cut into
   one chunk per thread, counted and filled in parallel), then the tiles run
-  in parallel (``numba.prange``, tiles handed out one at a time to whichever
-  thread is free: ``parallel_chunksize(1)``),
+  in parallel (tiles handed out one at a time from a shared counter,
+  ``workbench.render3d._kernels.fetch_add``, to whichever thread is free:
+  ``prange`` alone splits them statically),
   each one clearing its part of the buffer and processing its triangles in
   order, clipped to the tile, with the z-test of :class:`DepthTest` (the
   depth quantised exactly as :func:`quantize_depth`, ``less`` against the
@@ -140,7 +141,7 @@ from numba import prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from workbench.render3d._kernels import snap_box
+from workbench.render3d._kernels import fetch_add, snap_box
 from workbench.stages.raster import (Fragments3D, Scissor, Visibility, WindowTriangles,
                                      depth_clear_value)
 from workbench_plugins.interp._kernels_numba import _lambda, to_u8
@@ -885,7 +886,7 @@ def _draw_tile(S, box, z, items, k0, k1, X0, X1, Y0, Y1, width, code, clear, ft,
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clear,
+def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, workers, code, clear,
                    vtri, fb, vz, want_b):
     """Clear every tile of the buffer and draw its triangles in order with the
     depth test (code 0..3) or painter's last write (code -1).  ``fb`` is the
@@ -896,14 +897,18 @@ def _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clea
     dummy_w, dummy_a, dummy_s = np.empty((0, 3)), np.empty((0, 3, 0)), np.empty(0, np.int64)
     dummy_c, dummy_8 = np.empty(0, np.bool_), np.empty((1, 3), np.uint8)
     no_vid = np.empty((0, 3), np.int32)
-    for s in prange(nslots):
-        for tile in range(s, ntx * nty, nslots):
+    ntiles = ntx * nty
+    nxt = np.zeros(1, np.int64)  # the next tile to draw: each thread takes one when it is free
+    for _worker in prange(max(1, min(workers, ntiles))):
+        tile = fetch_add(nxt, 1)
+        while tile < ntiles:
             ty, tx = tile // ntx, tile % ntx
             X0, Y0 = tx << sx, ty << sy
             X1, Y1 = min(X0 + (1 << sx), width), min(Y0 + (1 << sy), height)
             _draw_tile(S, box, z, items, start[tile], start[tile + 1], X0, X1, Y0, Y1, width, code, clear,
                        ft, fb, fz, want_b, False, dummy_w, dummy_a, False, dummy_s, dummy_c, dummy_8, dummy_8[0],
                        0, dummy_8[0], no_vid)
+            tile = fetch_add(nxt, 1)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -1062,7 +1067,7 @@ def _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, sou
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code, clear, vtri, vz,
+def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, workers, code, clear, vtri, vz,
                          rs, inv_w, attrs, perspective, source, const, colour8, material, background,
                          colour_at, eye_at, normal_at, lit, immediate, light, power_n, sun, image, vid):
     """:func:`_resolve_tiles` (no stored barycentrics) writing the 8-bit
@@ -1078,8 +1083,11 @@ def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code
     ft, fz = vtri.reshape(height * width), vz.reshape(vz.size)  # (vz empty: no depths stored)
     out = image.reshape(height * width * 3)
     fb = np.empty(0)
-    for s in prange(nslots):
-        for tile in range(s, ntx * nty, nslots):
+    ntiles = ntx * nty
+    nxt = np.zeros(1, np.int64)  # the next tile to draw: each thread takes one when it is free
+    for _worker in prange(max(1, min(workers, ntiles))):
+        tile = fetch_add(nxt, 1)
+        while tile < ntiles:
             ty, tx = tile // ntx, tile % ntx
             X0, Y0 = tx << sx, ty << sy
             X1, Y1 = min(X0 + (1 << sx), width), min(Y0 + (1 << sy), height)
@@ -1087,17 +1095,18 @@ def _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, nslots, code
                        ft, fb, fz, False, immediate, inv_w, attrs, perspective, source, const, colour8,
                        background, colour_at, out, vid)
             if immediate:  # colours were written as the fragments were stored
-                continue
-            if not lit:  # interpolated colours: per pixel (passes measured no faster)
+                pass
+            elif not lit:  # interpolated colours: per pixel (passes measured no faster)
                 _shade_tile(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const, colour8,
                             material, background, colour_at, eye_at, normal_at, lit, light, out)
-                continue
-            bi = np.empty((4, X1 - X0), np.int64)  # one row's scratch (_shade_rows)
-            bf = np.empty((13, X1 - X0))
-            b8 = np.empty((3, X1 - X0), np.uint8)
-            _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const, colour8,
-                        material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun, bi, bf,
-                        b8, out, vid)
+            else:
+                bi = np.empty((4, X1 - X0), np.int64)  # one row's scratch (_shade_rows)
+                bf = np.empty((13, X1 - X0))
+                b8 = np.empty((3, X1 - X0), np.uint8)
+                _shade_rows(S, rs, X0, X1, Y0, Y1, width, ft, inv_w, attrs, perspective, source, const,
+                            colour8, material, background, colour_at, eye_at, normal_at, lit, light, power_n, sun,
+                            bi, bf, b8, out, vid)
+            tile = fetch_add(nxt, 1)
 
 
 def setup(tris: WindowTriangles, scissor: Scissor, pool=None):
@@ -1167,9 +1176,9 @@ class Numba:
         vtri = self._pool.empty("tri", (height, width), np.int64)
         fb = np.empty(height * width * 3 if self.store_b else 0)
         vz = self._pool.empty("z", (height, width))
-        with numba.parallel_chunksize(1):  # tiles handed out one at a time: a late thread takes fewer
-            _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, ntx * nty,
-                           code, clear, vtri, fb, vz, self.store_b)
+        # tiles handed out one at a time (fetch_add): a thread the host slows takes fewer
+        _resolve_tiles(S, box, z, start, items, ntx, nty, sx, sy, numba.get_num_threads(),
+                       code, clear, vtri, fb, vz, self.store_b)
         if self.store_b:
             return Visibility(vtri, fb.reshape(height, width, 3), vz)
         return Visibility(vtri, None, vz, tris)
@@ -1240,13 +1249,14 @@ class Numba:
             from workbench_plugins.shade._lighting_numba import lighting_arrays
 
             lighting = lighting_arrays(Materials.single(), Lights.from_list([]), "phong")
-        with numba.parallel_chunksize(1):  # tiles handed out one at a time: a late thread takes fewer
-            _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, ntx * nty, code, clear, vtri, vz,
-                                 rs, inv_w, attrs, bool(perspective),
-                                 np.ascontiguousarray(tris.source, dtype=np.int64),
-                                 np.ascontiguousarray(source_const, dtype=np.bool_),
-                                 np.ascontiguousarray(source_colour8, dtype=np.uint8).reshape(-1, 3),
-                                 np.ascontiguousarray(source_material, dtype=np.int64),
-                                 np.ascontiguousarray(background, dtype=np.uint8), int(colour_at), int(eye_at),
-                                 int(normal_at), lit, immediate, lighting, *one_sun(lighting), image, vid)
+        # tiles handed out one at a time (fetch_add): a thread the host slows takes fewer
+        _resolve_shade_tiles(S, box, z, start, items, ntx, nty, sx, sy, numba.get_num_threads(), code, clear,
+                             vtri, vz,
+                             rs, inv_w, attrs, bool(perspective),
+                             np.ascontiguousarray(tris.source, dtype=np.int64),
+                             np.ascontiguousarray(source_const, dtype=np.bool_),
+                             np.ascontiguousarray(source_colour8, dtype=np.uint8).reshape(-1, 3),
+                             np.ascontiguousarray(source_material, dtype=np.int64),
+                             np.ascontiguousarray(background, dtype=np.uint8), int(colour_at), int(eye_at),
+                             int(normal_at), lit, immediate, lighting, *one_sun(lighting), image, vid)
         return Visibility(vtri, None, vz if depth is not None else None, tris)

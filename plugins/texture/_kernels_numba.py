@@ -46,10 +46,10 @@ loads (gathers), (3) the blend and the store, each a simple loop that LLVM
 can vectorise, with 16 lanes (:func:`_wide`); a ``prange`` over chunks of
 16384 samples calls a serial chunk function (a prange body with inner
 loops compiles to slower code); the bilinear RGBA8 kernel's threads take
-the chunks in turn from a shared counter instead (:func:`_fetch_add`), so a
-thread the host slows down takes fewer (paired processes on a loaded host,
-two threads, magnify set: 1.01-1.10x faster than the static split, the same
-bytes).  Bilinear RGBA8 on power-of-two sides with
+the chunks in turn from a shared counter instead
+(``workbench.render3d._kernels.fetch_add``), so a thread the host slows
+down takes fewer (paired processes on a loaded host, two threads, magnify
+set: 1.01-1.10x faster than the static split, the same bytes).  Bilinear RGBA8 on power-of-two sides with
 repeat or clamp loads each row's texel pair in one 64-bit load from
 :func:`prepare_pairs`'s padded copy (:func:`_pair_addresses32`).
 Point and anisotropic sampling are one scalar loop over samples.
@@ -89,6 +89,8 @@ from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+from workbench.render3d._kernels import fetch_add
 
 from workbench.stages.texture import MAX_ANISOTROPY
 
@@ -776,21 +778,6 @@ def _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, 
     return nonfinite
 
 
-@intrinsic
-def _fetch_add(typingctx, arr, v):
-    """Atomically ``old = arr[0]; arr[0] += v``, returning ``old`` (a
-    monotonic LLVM ``atomicrmw add``: the counter is the only shared datum)."""
-    if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.dtype == types.int64
-            and isinstance(v, types.Integer)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        a = context.make_array(signature.args[0])(context, builder, args[0])
-        return builder.atomic_rmw("add", a.data, context.cast(builder, args[1], signature.args[1], types.int64),
-                                  "monotonic")
-    return types.int64(arr, v), codegen
-
-
 @numba.njit(cache=True, nogil=True, parallel=True)
 def bilinear_u8_kernel(s, t, flat, pairs, stride, w, h, scale, ms, mt, mask_s, mask_t, u8out, out_f, out_i,
                        workers=1):
@@ -798,7 +785,7 @@ def bilinear_u8_kernel(s, t, flat, pairs, stride, w, h, scale, ms, mt, mask_s, m
     row-major; ``pairs``, ``stride`` its texel-pair layout from
     :func:`prepare_pairs`, or a dummy and 0), in chunks of
     :func:`_bilinear_u8_chunk` that each thread takes in turn from a shared
-    counter (:func:`_fetch_add`: a thread slowed by the host takes fewer
+    counter (``workbench.render3d._kernels.fetch_add``: a thread slowed by the host takes fewer
     chunks instead of holding the others at the end, as a static split
     would); returns the number of non-finite coordinates (sampled as 0: the
     caller raises).  ``workers``: the loop's thread count
@@ -810,11 +797,11 @@ def bilinear_u8_kernel(s, t, flat, pairs, stride, w, h, scale, ms, mt, mask_s, m
     bad = np.zeros(nc, np.int64)
     nxt = np.zeros(1, np.int64)
     for _worker in numba.prange(max(1, min(workers, nc))):
-        c = _fetch_add(nxt, 1)
+        c = fetch_add(nxt, 1)
         while c < nc:
             bad[c] = _bilinear_u8_chunk(s, t, flat, pairs, stride, w, h, ms, mt, mask_s, mask_t, scale, u8out,
                                         out_f, out_i, c * _CHUNK, min(P, (c + 1) * _CHUNK))
-            c = _fetch_add(nxt, 1)
+            c = fetch_add(nxt, 1)
     return bad.sum()
 
 

@@ -38,6 +38,8 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from numba import types  # noqa: E402
+from numba.extending import intrinsic  # noqa: E402
 
 #: Batches below this many elements run the glue kernels on one thread: each
 #: parallel region costs a wake-up of every thread and a wait for the last
@@ -48,6 +50,27 @@ import numpy as np  # noqa: E402
 #: unculled, Phong; paired frames in one process, OMP_WAIT_POLICY=PASSIVE, with
 #: the lighting's and the binning's thresholds lowered alike).
 PARALLEL_MIN = 1 << 14
+
+
+@intrinsic
+def fetch_add(typingctx, arr, v):
+    """Atomically ``old = arr[0]; arr[0] += v``, returning ``old`` (an LLVM
+    ``atomicrmw add``, monotonic: the counter is the only datum the threads
+    share).  The work queue of the parallel kernels whose tasks differ in cost
+    or whose threads the host may slow: ``for _ in prange(workers): k =
+    fetch_add(next, 1); while k < n: ...; k = fetch_add(next, 1)``.  Numba's
+    ``prange`` (OpenMP layer) splits its range statically even under
+    ``numba.parallel_chunksize(1)``, so one slow thread holds the others at
+    the end."""
+    if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.dtype == types.int64
+            and isinstance(v, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        a = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.atomic_rmw("add", a.data, context.cast(builder, args[1], signature.args[1], types.int64),
+                                  "monotonic")
+    return types.int64(arr, v), codegen
 
 
 @contextlib.contextmanager
