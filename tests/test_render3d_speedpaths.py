@@ -11,7 +11,7 @@
   inside and beyond [0, 1], with and without a depth buffer, and with depths
   near the range's ends; without a depth buffer the fused painter stores no
   depths and ``Visibility.z`` computes the unfused chain's bits; the
-  eight-centre loops (``_paint_rows8``, and ``_depth_rows8`` with each depth
+  eight-centre loops (``_rows8``: the painter's, and the z-tested one with each depth
   precision) give the unfused chain's bytes and depths on triangles of
   every size, up to the buffer's last pixel.
 """
@@ -141,8 +141,8 @@ def test_immediate_colour_loops_give_the_bytes_of_the_unfused_chain(cull, diffus
 @pytest.mark.parametrize("depth", [0, 1, 3])  # 20 big triangles (rows of many chunks) .. 1280 small ones
 @pytest.mark.parametrize("eye, size", [(2.5, (48, 40)), (1.3, (37, 29)), (1.2, (64, 64)), (4.0, (5, 3))])
 def test_eight_centre_loops_give_the_bytes_of_the_unfused_chain(depth, eye, size, cull, precision):
-    # the culled convex sphere takes _paint_rows8 (eight centres of a row per pass, masked stores), the
-    # unculled one the depth-tested _depth_rows8 (back faces drawn too, half of them failing the z-test):
+    # the culled convex sphere takes _rows8 (eight centres of a row per pass, masked stores) without a depth test, the
+    # unculled one its depth-tested form (back faces drawn too, half of them failing the z-test):
     # spans across chunk boundaries, boxes ending inside a chunk, a sphere filling the whole buffer (rows
     # up to its last pixel, where a lane past the buffer would be out of bounds) and a tiny buffer
     s = _sphere_scene(cull, (0.8, 0.3, 0.2), 0.1, 10.0, eye=eye, size=size, depth=depth)

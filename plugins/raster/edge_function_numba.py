@@ -83,10 +83,10 @@ depths and colours show they cannot act: the culled icosphere's kernel 12.0
 -> 10.4 ms, the unculled one's 25.2 -> 23.2 ms (one thread), the same
 bytes.  The culled painter's loop then takes eight centres of a row per pass
 (:func:`_paint8`: explicit LLVM vectors, masked stores, no per-centre
-branch; :func:`_paint_rows8`): the 1024^2 culled icosphere's frame 15.0 ->
+branch; :func:`_rows8`): the 1024^2 culled icosphere's frame 15.0 ->
 12.6 ms on one thread (raster 11.5 -> 8.8), the same bytes; the
 depth-tested immediate loop likewise (:func:`_depth8`, the z-test on the
-lanes with a masked load; :func:`_depth_rows8`): the unculled icosphere's
+lanes with a masked load; :func:`_rows8`): the unculled icosphere's
 frame 1.1-1.4x faster in paired processes (one thread, a loaded host), the
 1M-triangle terrain unchanged (its boxes are mostly below ``DEPTH_ROWS_MIN``).
 Tried and dropped in that round: the span start computed exactly
@@ -623,42 +623,16 @@ def _depth8(typingctx, e, steps, weights, t, ft, fz, out, q, n, code):
     return types.int64(e, steps, weights, t, ft, fz, out, q, n, code), _chunk8_codegen(True)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _depth_rows8(t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2, weights,
-                 ft, fz, out):
-    """:func:`_paint_rows8` with the z-test (:func:`_depth8`): the depth-tested
-    immediate loop's fast case (depths strictly inside (0, 1), colours in
-    [0, 1], perspective weights), the same stores, so the same bits."""
-    steps = (s0, s1, s2, c0, c1, c2)
-    for j in range(j0, j1):
-        e0, e1, e2 = f0, f1, f2
-        seen = False
-        qb = j * width
-        i = i0
-        while i < i1:
-            n = min(8, i1 - i)
-            bits = _depth8((e0, e1, e2), steps, weights, t, ft, fz, out, qb + i, n, code)
-            if bits != 0:
-                seen = True
-                if (bits >> (n - 1)) & 1 == 0:
-                    break  # the run ended inside this chunk
-            elif seen:
-                break
-            e0 -= 8 * s0
-            e1 -= 8 * s1
-            e2 -= 8 * s2
-            i += 8
-        f0 += u0
-        f1 += u1
-        f2 += u2
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _paint_rows8(t, i0, i1, j0, j1, width, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2, weights, ft, out):
-    """:func:`_span_rows` for the culled painter's fast case (no depth test,
-    no depth-range test, no clamp, perspective weights), eight centres of a
-    row at a time (:func:`_paint8`): the same stores, so the same bits.  A
-    row ends at the first chunk whose covered lanes stop before its last
+@numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _rows8(DEPTH, t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2, weights,
+           ft, fz, out):
+    """:func:`_span_rows`'s fast case (no depth-range test, no clamp,
+    perspective weights) eight centres of a row at a time: the culled
+    painter's (:func:`_paint8`, ``DEPTH`` False: ``fz`` and ``code``
+    unused) or with the z-test (:func:`_depth8`, ``weights`` then ending
+    with the vertex depths); the same stores, so the same bits.  The caller
+    passes ``DEPTH`` as a constant, so each call compiles to its own loop.
+    A row ends at the first chunk whose covered lanes stop before its last
     valid lane, or at the first empty chunk after a covered one (a convex
     triangle covers one run of centres per row)."""
     steps = (s0, s1, s2, c0, c1, c2)
@@ -669,7 +643,10 @@ def _paint_rows8(t, i0, i1, j0, j1, width, f0, f1, f2, s0, s1, s2, u0, u1, u2, c
         i = i0
         while i < i1:
             n = min(8, i1 - i)
-            bits = _paint8((e0, e1, e2), steps, weights, t, ft, out, qb + i, n)
+            if DEPTH:
+                bits = _depth8((e0, e1, e2), steps, weights, t, ft, fz, out, qb + i, n, code)
+            else:
+                bits = _paint8((e0, e1, e2), steps, weights, t, ft, out, qb + i, n)
             if bits != 0:
                 seen = True
                 if (bits >> (n - 1)) & 1 == 0:
@@ -717,8 +694,8 @@ def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, d
     E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
     A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
     if zsafe and unit and perspective:
-        _paint_rows8(t, i0, i1, j0, j1, width, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
-                     (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22), ft, out)
+        _rows8(False, t, i0, i1, j0, j1, width, -1, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
+               (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22), ft, fz, out)
     else:
         _span_rows(False, False, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, perspective, A, ft, fz, out)
 
@@ -742,8 +719,8 @@ def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1
     E, C, Z, W = (f0, f1, f2, s0, s1, s2, u0, u1, u2), (c0, c1, c2, r), (z0, z1, z2), (iw0, iw1, iw2)
     A = (a00, a01, a02, a10, a11, a12, a20, a21, a22)
     if zsafe and unit and perspective:
-        _depth_rows8(t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
-                     (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22, z0, z1, z2), ft, fz, out)
+        _rows8(True, t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
+               (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22, z0, z1, z2), ft, fz, out)
     elif zsafe and unit:
         _span_rows(True, True, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
     else:
