@@ -174,6 +174,27 @@ def test_eight_centre_depth_loop_keeps_the_earlier_fragment_on_exact_ties(precis
     assert np.array_equal(fused.image, ref.image) and np.array_equal(fused.visibility.tri, ref.visibility.tri)
 
 
+@pytest.mark.parametrize("cull", ["back", "off"])
+def test_fused_frames_do_not_depend_on_the_thread_count(cull):
+    # the fused raster's bands are handed out from a shared counter (fetch_add): seven bands of 32 rows
+    # drawn by one or two threads give the same bytes, ids and depths
+    import numba
+
+    s = _sphere_scene(cull, (0.8, 0.3, 0.2), 0.1, 10.0, eye=1.6, size=(96, 200), depth=3)
+    old = numba.get_num_threads()
+    frames = []
+    try:
+        for n in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(n)
+            frames.append(Renderer(s, linear=False).render())
+    finally:
+        numba.set_num_threads(old)
+    a, b = frames[0], frames[-1]
+    assert (a.visibility.tri >= 0).sum() > 5000
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.visibility.tri, b.visibility.tri)
+    assert np.array_equal(a.visibility.z, b.visibility.z)
+
+
 @pytest.mark.parametrize("specular", [0.0, 0.5])  # the diffuse-only kernel's own check, and first_bad_row's
 @pytest.mark.parametrize("row, what, match", [(0, "point", "points"), (17, "point", "points"),
                                               (5, "normal", "normals"), (49, "normal", "normals"),

@@ -248,3 +248,31 @@ def test_fixed_point_blend_exact_at_weights_0_and_1_and_equal_texels():
     assert np.array_equal(_fixed(np.ascontiguousarray(same), A, Bw), c[0, :, :4])
     for v in (0, 1, 127, 128, 254, 255):
         assert (_fixed(np.full((2, 8 * n), v, np.uint8), A, Bw) == v).all()
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3, 64])
+def test_bilinear_chunk_counter_covers_every_chunk_once(workers):
+    # the RGBA8 kernel's threads take 16384-sample chunks from a shared counter (fetch_add): with any
+    # worker count (more than the chunks too) every chunk is sampled exactly once, with the same bytes
+    import numba
+
+    tex = _rgba8(64, 32, 3)
+    rng = np.random.default_rng(7)
+    n = 5 * 16384 + 123  # six chunks, the last one short
+    s, t = rng.uniform(-0.5, 1.5, n).astype(np.float32), rng.uniform(-0.5, 1.5, n).astype(np.float32)
+    lay = K.prepare(tex)
+    t32, _, scale, _, _, lw, lh, lmask = lay
+    pairs, stride = K.prepare_pairs(tex)
+    ms, mt = K.modes(("repeat", "clamp_to_edge"))
+    args = (s, t, t32.view(np.int32).reshape(-1), pairs, stride, int(lw[0]), int(lh[0]), scale, ms, mt,
+            lmask[0, 0], lmask[0, 1], True, np.zeros((1, 4), np.float32))
+    want = np.empty(n, np.int32)
+    assert K.bilinear_u8_kernel(*args, want, 1) == 0
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        got = np.full(n, -7, np.int32)  # a chunk left out would keep this marker
+        assert K.bilinear_u8_kernel(*args, got, workers) == 0
+    finally:
+        numba.set_num_threads(old)
+    np.testing.assert_array_equal(got, want)
