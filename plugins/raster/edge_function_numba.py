@@ -386,7 +386,7 @@ def _u8_unit(v):
 
 
 @numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, depths, inv_w, perspective,
+def _span_rows(DEPTH, FAST, t, i0, i1, j0, j1, width, code, edges, bias, depths, inv_w, perspective,
                colours, ft, fz, out):
     """The row walk shared by :func:`_paint_rows` and
     :func:`_depth_colour_rows`: triangle t's rows j0..j1-1, columns
@@ -396,8 +396,7 @@ def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, de
     weights give an interpolated colour written with the fragment.  The
     callers pass the flags as constants, so each call compiles to its own
     loop: ``DEPTH`` the z-test (``less`` against ``fz``, the depth
-    quantised by ``code``, or by the 24-bit rule inline with ``Q24``) or
-    the painter's last write; ``FAST`` leaves out the depth-range test and
+    quantised by ``code``) or the painter's last write; ``FAST`` leaves out the depth-range test and
     the colour clamp (valid when the caller has shown neither can fail).
     The per-triangle values come as tuples (a call of more than 30
     arguments is a ``*args`` call in CPython 3.11, which Numba cannot
@@ -420,7 +419,7 @@ def _span_rows(DEPTH, FAST, Q24, t, i0, i1, j0, j1, width, code, edges, bias, de
                     q = np.uint64(qb + i)
                     zs = zz
                     if DEPTH:
-                        zs = np.rint(zz * 16777215.0) if Q24 else _quantize(zz, code)  # (Q24: _quantize(zz, 1))
+                        zs = _quantize(zz, code)
                     if not DEPTH or zs < fz[q]:
                         ft[q] = t
                         if DEPTH:  # (the painter's raw depths are left to Visibility.z)
@@ -466,27 +465,28 @@ def _vector_name(vt) -> str:
     return f"v{vt.count}" + ("f64" if isinstance(e, ir.DoubleType) else f"i{e.width}")
 
 
-def _masked_store(builder, value, ptr, align: int, mask) -> None:
-    """llvm.masked.store of vector ``value`` at ``ptr``, lanes where ``mask``
-    (the intrinsic's name mangled for opaque or typed pointers, whichever
-    this llvmlite emits)."""
-    vt = value.type
+def _masked_intrinsic(builder, op: str, vt, ret, args):
+    """Declare ``llvm.masked.<op>`` for vector type ``vt`` (its name mangled
+    for opaque or typed pointers, whichever this llvmlite emits)."""
     pt = vt.as_pointer()
     suffix = "p0" if getattr(pt, "is_opaque", False) else "p0" + _vector_name(vt)
-    fnty = ir.FunctionType(ir.VoidType(), [vt, pt, _I32, mask.type])
-    fn = cgutils.get_or_insert_function(builder.module, fnty, f"llvm.masked.store.{_vector_name(vt)}.{suffix}")
-    builder.call(fn, [value, builder.bitcast(ptr, pt), ir.Constant(_I32, align), mask])
+    fnty = ir.FunctionType(ret, [a.type if hasattr(a, "type") else a for a in args])
+    return cgutils.get_or_insert_function(builder.module, fnty, f"llvm.masked.{op}.{_vector_name(vt)}.{suffix}")
+
+
+def _masked_store(builder, value, ptr, align: int, mask) -> None:
+    """llvm.masked.store of vector ``value`` at ``ptr``, lanes where ``mask``."""
+    vt = value.type
+    args = [value, builder.bitcast(ptr, vt.as_pointer()), ir.Constant(_I32, align), mask]
+    builder.call(_masked_intrinsic(builder, "store", vt, ir.VoidType(), args), args)
 
 
 def _masked_load(builder, ptr, align: int, mask, passthru):
     """llvm.masked.load of a vector like ``passthru`` at ``ptr``: lanes where
     ``mask``, ``passthru``'s elsewhere (nothing is read there)."""
     vt = passthru.type
-    pt = vt.as_pointer()
-    suffix = "p0" if getattr(pt, "is_opaque", False) else "p0" + _vector_name(vt)
-    fnty = ir.FunctionType(vt, [pt, _I32, mask.type, vt])
-    fn = cgutils.get_or_insert_function(builder.module, fnty, f"llvm.masked.load.{_vector_name(vt)}.{suffix}")
-    return builder.call(fn, [builder.bitcast(ptr, pt), ir.Constant(_I32, align), mask, passthru])
+    args = [builder.bitcast(ptr, vt.as_pointer()), ir.Constant(_I32, align), mask, passthru]
+    return builder.call(_masked_intrinsic(builder, "load", vt, vt, args), args)
 
 
 def _int_tuple(x, count: int) -> bool:
@@ -697,7 +697,7 @@ def _paint_rows(t, i0, i1, j0, j1, width, f0, f1, f2, dx0, dy0, dx1, dy1, dx2, d
         _rows8(False, t, i0, i1, j0, j1, width, -1, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
                (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22), ft, fz, out)
     else:
-        _span_rows(False, False, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, perspective, A, ft, fz, out)
+        _span_rows(False, False, t, i0, i1, j0, j1, width, -1, E, C, Z, W, perspective, A, ft, fz, out)
 
 
 #: Boxes of at least this many pixels take :func:`_depth_colour_rows` (its
@@ -722,9 +722,9 @@ def _depth_colour_rows(t, i0, i1, j0, j1, width, code, f0, f1, f2, dx0, dy0, dx1
         _rows8(True, t, i0, i1, j0, j1, width, code, f0, f1, f2, s0, s1, s2, u0, u1, u2, c0, c1, c2,
                (r, iw0, iw1, iw2, a00, a01, a02, a10, a11, a12, a20, a21, a22, z0, z1, z2), ft, fz, out)
     elif zsafe and unit:
-        _span_rows(True, True, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
+        _span_rows(True, True, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
     else:
-        _span_rows(True, False, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
+        _span_rows(True, False, t, i0, i1, j0, j1, width, code, E, C, Z, W, perspective, A, ft, fz, out)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

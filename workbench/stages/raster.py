@@ -348,7 +348,7 @@ class Visibility:
     @property
     def z(self) -> np.ndarray:
         if self._z is None:
-            self._z = raw_depths(self.tri, self.tris, self.b)
+            self._z = raw_depths(self.tri, self.tris, self._b, self.edge_setup)
         return self._z
 
     @z.setter
@@ -414,18 +414,27 @@ def barycentrics(tri2d: np.ndarray, tris: "WindowTriangles") -> np.ndarray:
     return out
 
 
-def raw_depths(tri2d: np.ndarray, tris: "WindowTriangles", b: np.ndarray) -> np.ndarray:
+def raw_depths(tri2d: np.ndarray, tris: "WindowTriangles", b: np.ndarray | None = None,
+               edge_setup=None) -> np.ndarray:
     """Unquantised depths (H, W) of the pixels showing triangle ``tri2d[j,
-    i]`` of ``tris`` with screen barycentrics ``b`` (H, W, 3): ``(b0 z0 +
-    b1 z1) + b2 z2`` with the triangle's window depths z_k, evaluated in the
-    rasterizer's order (no fused multiply-add), so the bits a painter's
-    resolve stores; 1.0 (the clear value) elsewhere.  O(H W)."""
+    i]`` of ``tris``: ``(b0 z0 + b1 z1) + b2 z2`` with the triangle's window
+    depths z_k and screen barycentrics b (``b`` (H, W, 3) when stored, else
+    evaluated at the covered pixels only, :func:`barycentrics_at` on
+    ``edge_setup()`` (a :meth:`Visibility.edge_setup`)), in the rasterizer's
+    order (no fused multiply-add), so the bits a painter's resolve stores;
+    1.0 (the clear value) elsewhere.  O(H W)."""
     out = np.ones(tri2d.shape)
     on = tri2d >= 0
     if not on.any():
         return out
     t = tri2d[on]
-    zt, bb = np.asarray(tris.z, dtype=np.float64)[t], b[on]
+    if b is not None:
+        bb = b[on]
+    else:
+        jj, ii = np.nonzero(on)
+        s, rs = edge_setup() if edge_setup is not None else Visibility(tri2d, out, tri2d, tris).edge_setup()
+        bb = barycentrics_at(s, rs, t, ii, jj)
+    zt = np.asarray(tris.z, dtype=np.float64)[t]
     out[on] = (bb[:, 0] * zt[:, 0] + bb[:, 1] * zt[:, 1]) + bb[:, 2] * zt[:, 2]
     return out
 
